@@ -1,0 +1,4 @@
+"""``python -m slipsim`` runs the command-line interface."""
+from slipsim.cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,168 @@
+"""Command-line interface: ``slipsim [--debug] COMMAND ...``.
+
+Each subcommand is a pair of functions (add its arguments, run it) registered
+in ``COMMANDS``; adding one is adding a row.  Errors derived from
+:class:`~slipsim.errors.SlipsimError` become one ``slipsim: error: ...`` line on
+stderr and the error's exit code; ``--debug`` shows the traceback instead.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Callable, NamedTuple, Sequence
+
+from slipsim._version import __version__
+from slipsim.errors import SlipsimError
+
+
+class Command(NamedTuple):
+    help: str
+    add_arguments: Callable[[argparse.ArgumentParser], None]
+    run: Callable[[argparse.Namespace], int]
+
+
+# ----------------------------------------------------------------------------
+# Shared argument helpers
+
+
+def add_config_arguments(p: argparse.ArgumentParser) -> None:
+    """CONFIG positional and repeatable ``--set section.key=value``."""
+    p.add_argument(
+        "config", metavar="CONFIG",
+        help="TOML configuration file, or a preset name (thesis, onset)",
+    )
+    p.add_argument(
+        "--set", dest="overrides", metavar="KEY=VALUE", action="append", default=[],
+        help="override one setting, e.g. --set slider.nx=20 --set base.distribution=gaussian "
+        "(value in TOML syntax; may be repeated)",
+    )
+
+
+def config_from_args(args: argparse.Namespace):
+    """The validated SimulationConfig named by CONFIG and --set."""
+    from slipsim.model.parameters import load_config
+
+    return load_config(args.config, args.overrides)
+
+
+# ----------------------------------------------------------------------------
+# info
+
+
+def _add_info_arguments(p: argparse.ArgumentParser) -> None:
+    add_config_arguments(p)
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object (derived parameters + warnings)")
+
+
+def _format_value(v: float | int) -> str:
+    return str(v) if isinstance(v, int) else f"{v:.6g}"
+
+
+def _cmd_info(args: argparse.Namespace) -> int:
+    from slipsim.model.derived import Derived, calibration_warnings, derive
+
+    cfg = config_from_args(args)
+    d = derive(cfg)
+    warnings = calibration_warnings(cfg, d)
+    values = d.as_dict()
+    if args.json:
+        print(json.dumps({**values, "warnings": warnings}, indent=2))
+        return 0
+    texts = {k: _format_value(v) for k, v in values.items()}
+    wn = max(map(len, texts))
+    wv = max(map(len, texts.values()))
+    for name, text in texts.items():
+        print(f"{name:<{wn}}  {text:>{wv}}  {Derived.units[name]}")
+    for line in warnings:
+        print(f"warning: {line}")
+    return 0
+
+
+# ----------------------------------------------------------------------------
+# run
+
+
+def _add_run_arguments(p: argparse.ArgumentParser) -> None:
+    add_config_arguments(p)
+    p.add_argument("--out", required=True, metavar="DIR",
+                   help="output directory (run.h5, config.toml)")
+    p.add_argument("--force", action="store_true",
+                   help="overwrite the run in an existing DIR")
+    p.add_argument("--quiet", action="store_true", help="no progress display")
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from slipsim.io.progress import Progress
+    from slipsim.model.derived import calibration_warnings, derive
+    from slipsim.runner import run
+
+    cfg = config_from_args(args)
+    d = derive(cfg)
+    for line in calibration_warnings(cfg, d):
+        print(f"warning: {line}", file=sys.stderr)
+    print(f"slipsim {__version__}: {d.nx}x{d.ny}x{d.nz} slider ({d.n_slider} particles), "
+          f"{d.n_base} base particles, {d.steps} steps of {d.dt:.4g} s, seed {cfg.seed}",
+          file=sys.stderr)
+    summary = run(cfg, args.out, force=args.force,
+                  progress=None if args.quiet else Progress())
+    print(f"done: {summary.steps} steps ({summary.sim_time:.6g} s simulated) in "
+          f"{summary.wall_seconds:.1f} s on {summary.threads} thread(s), "
+          f"{summary.particle_steps_per_s / 1e6:.2f} M particle-steps/s; "
+          f"data in {summary.directory / 'run.h5'}")
+    return 0
+
+
+#: Subcommand table: name -> (help, add_arguments, run).
+COMMANDS: dict[str, Command] = {
+    "info": Command("print the derived parameters and calibration warnings",
+                    _add_info_arguments, _cmd_info),
+    "run": Command("run a simulation into an output directory", _add_run_arguments, _cmd_run),
+}
+
+
+# ----------------------------------------------------------------------------
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="slipsim",
+        description="3-D slider-spring friction model of a block sliding over a rough base",
+    )
+    parser.add_argument("--version", action="version", version=f"slipsim {__version__}")
+    parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name, cmd in COMMANDS.items():
+        p = sub.add_parser(name, help=cmd.help, description=cmd.help)
+        # Also accepted after the subcommand; SUPPRESS keeps a global --debug.
+        p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                       help="show tracebacks on errors")
+        cmd.add_arguments(p)
+        p.set_defaults(_run=cmd.run)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``slipsim`` console script; returns the exit code."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # usage errors (2), --help/--version (0)
+        return exc.code if isinstance(exc.code, int) else 0 if exc.code is None else 2
+    if not getattr(args, "_run", None):
+        parser.print_help(sys.stderr)
+        return 2
+    try:
+        return int(args._run(args) or 0)
+    except SlipsimError as exc:
+        if args.debug:
+            raise
+        message = " ".join(str(exc).splitlines()) or type(exc).__name__
+        print(f"slipsim: error: {message}", file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        if args.debug:
+            raise
+        print("slipsim: interrupted", file=sys.stderr)
+        return 130

@@ -1,0 +1,350 @@
+"""The compiled time loop: many velocity-Verlet steps per call, no Python per step.
+
+Data layout: positions and velocities are structure-of-arrays, ``pos[b, c, pad + i]``
+for buffer ``b``, component ``c`` and particle ``i = ix + nx*iy + nx*ny*iz``,
+with ``pad`` unused slots at both ends so that every neighbour ``i + offset``
+can be read without a bounds test; a per-particle bit mask says which of the
+18 neighbours exist.  Step ``s`` reads buffer ``s % 2`` — x(t_s) and the
+half-step velocity v(t_s − dt/2) — and writes buffer ``(s+1) % 2``:
+
+    F(t_s)        = forces(x(t_s), v(t_s − dt/2))        (damping uses v(t_s − dt/2))
+    v(t_s + dt/2) = v(t_s − dt/2) + F(t_s) dt / m0
+    x(t_s+1)      = x(t_s) + v(t_s + dt/2) dt
+
+which is velocity Verlet (thesis eqs. 5.1–5.3) written as leapfrog.  Every
+write goes to the other buffer and every particle gathers the forces of its own
+bonds (each bond is evaluated from both ends), so particles can be computed in
+any order, on any number of threads, with bitwise-identical results.  After
+step s the two buffers hold the complete state at t_s: x(t_s) and
+v(t_s) = (v(t_s − dt/2) + v(t_s + dt/2)) / 2.
+
+Sums over particles (dissipated power, piston force) are taken serially in
+index order after each step, never reduced across threads.
+"""
+from __future__ import annotations
+
+from collections import namedtuple
+
+import numpy as np
+
+from .._jit import law, parallel_kernel, prange
+from ..interactions.contacts import (
+    ERR_BROKEN_TABLE_FULL,
+    ERR_JUNCTION_TABLE_FULL,
+    ERR_OVERCOMPRESSED,
+    OVERCOMPRESSED,
+    junction_force,
+)
+from ..interactions.piston import piston_force
+from ..interactions.springs import spring_damper
+
+ERR_NONFINITE = 1
+ERR_OUTSIDE = 2
+
+#: Scalars of one run, as the kernels see them.
+StepParams = namedtuple(
+    "StepParams",
+    "dt m0 g x_w0 vw settle_time kw piston_on l0 kb eta_b reach f_critical irreversible "
+    "base_on grid_x grid_y grid_cell grid_nx grid_ny "
+    "x_lo x_hi y_lo y_hi z_lo z_hi",
+)
+
+#: The internal springs: the 18 neighbour offsets o0..o17 in the flat index (6 NN, then
+#: 12 NNN) and the NN / NNN stiffness, rest length and damping.  The offsets are separate
+#: scalar fields because a parallel loop body cannot receive a tuple.
+Springs = namedtuple("Springs", " ".join(f"o{o}" for o in range(18)) + " k1 k2 rest1 rest2 eta1 eta2")
+
+# Entries of ``acc``: running integrals and the last step's values.
+ACC_WORK = 0           # cumulative piston work (trapezoid in time)
+ACC_DISSIPATED = 1     # cumulative dissipated energy (trapezoid, plus junction break losses)
+ACC_PISTON_POWER = 2   # piston power at the last step
+ACC_DAMPING_POWER = 3  # damping power at the last step
+ACC_PISTON_FX = 4      # piston force at the last step
+N_ACC = 5
+
+
+@law
+def _bond(px, py, pz, ux, uy, uz, b, on, k, rest, eta, xi, yi, zi, vxi, vyi, vzi):
+    """One spring seen from particle i (neighbour slot b); zero when the neighbour is absent."""
+    dvx = ux[b] - vxi
+    dvy = uy[b] - vyi
+    dvz = uz[b] - vzi
+    fx, fy, fz, gx, gy, gz = spring_damper(px[b] - xi, py[b] - yi, pz[b] - zi,
+                                           dvx, dvy, dvz, k, rest, eta)
+    w = 0.5 * eta * (dvx * dvx + dvy * dvy + dvz * dvz)
+    # a select, not a product: an absent neighbour may sit at distance zero or infinity
+    if on:
+        return fx, fy, fz, gx, gy, gz, w
+    return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+
+
+@law
+def _add(s, t):
+    return (s[0] + t[0], s[1] + t[1], s[2] + t[2], s[3] + t[3], s[4] + t[4], s[5] + t[5],
+            s[6] + t[6])
+
+
+@law
+def _lattice_force(px, py, pz, ux, uy, uz, a, m, sp):
+    """Sum of the 18 internal springs on the particle in slot ``a`` (neighbour mask ``m``).
+
+    Returns (elastic x, y, z, damping x, y, z, dissipation rate Σ ½ η |Δv|²).  Written out
+    bond by bond so that the loop over particles around it vectorises.
+    """
+    xi, yi, zi, vxi, vyi, vzi = px[a], py[a], pz[a], ux[a], uy[a], uz[a]
+    k1, k2, r1, r2, e1, e2 = sp.k1, sp.k2, sp.rest1, sp.rest2, sp.eta1, sp.eta2
+    s = _bond(px, py, pz, ux, uy, uz, a + sp.o0, m & 1, k1, r1, e1,
+              xi, yi, zi, vxi, vyi, vzi)
+    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o1, (m >> 1) & 1, k1, r1, e1,
+                      xi, yi, zi, vxi, vyi, vzi))
+    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o2, (m >> 2) & 1, k1, r1, e1,
+                      xi, yi, zi, vxi, vyi, vzi))
+    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o3, (m >> 3) & 1, k1, r1, e1,
+                      xi, yi, zi, vxi, vyi, vzi))
+    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o4, (m >> 4) & 1, k1, r1, e1,
+                      xi, yi, zi, vxi, vyi, vzi))
+    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o5, (m >> 5) & 1, k1, r1, e1,
+                      xi, yi, zi, vxi, vyi, vzi))
+    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o6, (m >> 6) & 1, k2, r2, e2,
+                      xi, yi, zi, vxi, vyi, vzi))
+    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o7, (m >> 7) & 1, k2, r2, e2,
+                      xi, yi, zi, vxi, vyi, vzi))
+    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o8, (m >> 8) & 1, k2, r2, e2,
+                      xi, yi, zi, vxi, vyi, vzi))
+    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o9, (m >> 9) & 1, k2, r2, e2,
+                      xi, yi, zi, vxi, vyi, vzi))
+    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o10, (m >> 10) & 1, k2, r2, e2,
+                      xi, yi, zi, vxi, vyi, vzi))
+    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o11, (m >> 11) & 1, k2, r2, e2,
+                      xi, yi, zi, vxi, vyi, vzi))
+    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o12, (m >> 12) & 1, k2, r2, e2,
+                      xi, yi, zi, vxi, vyi, vzi))
+    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o13, (m >> 13) & 1, k2, r2, e2,
+                      xi, yi, zi, vxi, vyi, vzi))
+    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o14, (m >> 14) & 1, k2, r2, e2,
+                      xi, yi, zi, vxi, vyi, vzi))
+    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o15, (m >> 15) & 1, k2, r2, e2,
+                      xi, yi, zi, vxi, vyi, vzi))
+    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o16, (m >> 16) & 1, k2, r2, e2,
+                      xi, yi, zi, vxi, vyi, vzi))
+    return _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o17, (m >> 17) & 1, k2, r2, e2,
+                      xi, yi, zi, vxi, vyi, vzi))
+
+
+@law
+def _kick_drift(pc, vc, pn, vn, a, fx, fy, fz, gx, gy, gz, face, xw, prm):
+    """Add piston and gravity, advance particle ``a`` into the next buffer.
+
+    Returns its damping power −F_damp · v(t_s), or NaN if it left the domain or is
+    not finite (NaN fails every comparison, so one test catches both).
+    """
+    xi, yi, zi = pc[0, a], pc[1, a], pc[2, a]
+    vxi, vyi, vzi = vc[0, a], vc[1, a], vc[2, a]
+    fx += face * piston_force(xi, xw, prm.kw)
+    fz -= prm.m0 * prm.g
+    c = prm.dt / prm.m0
+    wx = vxi + (fx + gx) * c
+    wy = vyi + (fy + gy) * c
+    wz = vzi + (fz + gz) * c
+    qx = xi + wx * prm.dt
+    qy = yi + wy * prm.dt
+    qz = zi + wz * prm.dt
+    vn[0, a] = wx
+    vn[1, a] = wy
+    vn[2, a] = wz
+    pn[0, a] = qx
+    pn[1, a] = qy
+    pn[2, a] = qz
+    power = -0.5 * (gx * (vxi + wx) + gy * (vyi + wy) + gz * (vzi + wz))
+    inside = ((prm.x_lo <= qx <= prm.x_hi) and (prm.y_lo <= qy <= prm.y_hi)
+              and (prm.z_lo <= qz <= prm.z_hi) and abs(wx) + abs(wy) + abs(wz) < np.inf)
+    return power if inside else np.nan
+
+
+@law
+def _junctions(x, y, z, prm, base, cell_start, cell_items, jl, broken, nb_broken):
+    """Update the junctions of one bottom particle and return their elastic force.
+
+    ``jl`` holds its junctions' base indices (−1 = free); ``broken`` the base particles
+    it may never join again.  Returns (fx, fy, fz, count, break_loss, n_broken, error).
+    """
+    l0 = prm.l0
+    kb = prm.kb
+    fx = 0.0
+    fy = 0.0
+    fz = 0.0
+    loss = 0.0
+    err = 0
+    n = 0
+    # existing junctions: keep, or break past the reach or the critical tension
+    for q in range(jl.shape[0]):
+        j = jl[q]
+        if j < 0:
+            break
+        ax, ay, az, r = junction_force(base[j, 0] - x, base[j, 1] - y, base[j, 2] - z, kb, l0)
+        tension = kb * (r - l0)
+        if r > prm.reach or tension > prm.f_critical:
+            if prm.reach > l0:
+                # an adhesive junction releases its stretch energy; a compression-only
+                # one leaves at r = l0, where its potential is already zero
+                loss += 0.5 * kb * (r - l0) * (r - l0)
+            if prm.irreversible and tension > prm.f_critical:
+                if nb_broken < broken.shape[0]:
+                    broken[nb_broken] = j
+                    nb_broken += 1
+                else:
+                    err = ERR_BROKEN_TABLE_FULL
+            continue
+        jl[n] = j
+        n += 1
+        fx += ax
+        fy += ay
+        fz += az
+        if r < OVERCOMPRESSED * l0:
+            err = ERR_OVERCOMPRESSED
+    n_kept = n
+    for q in range(n, jl.shape[0]):
+        jl[q] = -1
+    # new junctions: base particles closer than l0, searched in the 3 x 3 cells around
+    cx = int(np.floor((x - prm.grid_x) / prm.grid_cell))
+    cy = int(np.floor((y - prm.grid_y) / prm.grid_cell))
+    for ky in range(max(cy - 1, 0), min(cy + 2, prm.grid_ny)):
+        for kx in range(max(cx - 1, 0), min(cx + 2, prm.grid_nx)):
+            c = kx + prm.grid_nx * ky
+            for t in range(cell_start[c], cell_start[c + 1]):
+                j = cell_items[t]
+                dx = base[j, 0] - x
+                dy = base[j, 1] - y
+                dz = base[j, 2] - z
+                if dx * dx + dy * dy + dz * dz >= l0 * l0:
+                    continue
+                known = False
+                for q in range(n_kept):
+                    known = known or jl[q] == j
+                for q in range(nb_broken):
+                    known = known or broken[q] == j
+                if known:
+                    continue
+                if n == jl.shape[0]:
+                    err = ERR_JUNCTION_TABLE_FULL
+                    continue
+                jl[n] = j
+                n += 1
+                ax, ay, az, r = junction_force(dx, dy, dz, kb, l0)
+                fx += ax
+                fy += ay
+                fz += az
+                if r < OVERCOMPRESSED * l0:
+                    err = ERR_OVERCOMPRESSED
+    return fx, fy, fz, n, loss, nb_broken, err
+
+
+@law
+def _ordered_sum(x, start, stop):
+    """Sum in a fixed order (four interleaved partial sums): the same on any thread count."""
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    s3 = 0.0
+    i = start
+    while i + 4 <= stop:
+        s0 += x[i]
+        s1 += x[i + 1]
+        s2 += x[i + 2]
+        s3 += x[i + 3]
+        i += 4
+    while i < stop:
+        s0 += x[i]
+        i += 1
+    return (s0 + s1) + (s2 + s3)
+
+
+@parallel_kernel
+def advance(pos, vel, step0, nsteps, prm, sp, mask, face, face_index, base, cell_start,
+            cell_items, junctions, broken, n_broken, contact_force, contact_damping,
+            contact_count, break_loss, contact_err, dissipation, power, acc, error):
+    """Advance ``nsteps`` steps from step ``step0``; returns the number of steps done.
+
+    Stops after the first step whose checks failed; ``error`` then holds
+    (code, particle index, step at which the bad state was reached).
+    """
+    n = mask.shape[0]
+    nb = contact_count.shape[0]
+    pad = (pos.shape[2] - n) // 2
+    dt = prm.dt
+    for s in range(nsteps):
+        step = step0 + s
+        cur = step % 2
+        pc = pos[cur]
+        vc = vel[cur]
+        pn = pos[1 - cur]
+        vn = vel[1 - cur]
+        px, py, pz = pc[0], pc[1], pc[2]
+        ux, uy, uz = vc[0], vc[1], vc[2]
+        t = step * dt
+        xw = prm.x_w0 + prm.vw * max(t - prm.settle_time, 0.0)
+        # 1. junctions of the bottom layer, from x(t_s)
+        if prm.base_on:
+            for i in prange(nb):
+                a = pad + i
+                fx, fy, fz, cnt, loss, nbr, err = _junctions(
+                    px[a], py[a], pz[a], prm, base, cell_start, cell_items, junctions[i],
+                    broken[i], n_broken[i])
+                n_broken[i] = nbr
+                contact_force[0, i] = fx
+                contact_force[1, i] = fy
+                contact_force[2, i] = fz
+                contact_damping[i] = prm.eta_b * cnt
+                contact_count[i] = cnt
+                break_loss[i] = loss
+                contact_err[i] = err
+        # 2. the bottom layer: springs, junctions, and its dissipation field
+        for i in prange(nb):
+            a = pad + i
+            f = _lattice_force(px, py, pz, ux, uy, uz, a, mask[i], sp)
+            vxi, vyi, vzi = ux[a], uy[a], uz[a]
+            eta_b = contact_damping[i]
+            dissipation[i] += (f[6] + eta_b * (vxi * vxi + vyi * vyi + vzi * vzi)) * dt
+            power[i] = _kick_drift(
+                pc, vc, pn, vn, a, f[0] + contact_force[0, i], f[1] + contact_force[1, i],
+                f[2] + contact_force[2, i], f[3] - eta_b * vxi, f[4] - eta_b * vyi,
+                f[5] - eta_b * vzi, face[i], xw, prm)
+        # 3. every other layer
+        for i in prange(nb, n):
+            a = pad + i
+            f = _lattice_force(px, py, pz, ux, uy, uz, a, mask[i], sp)
+            power[i] = _kick_drift(pc, vc, pn, vn, a, f[0], f[1], f[2], f[3], f[4], f[5],
+                                   face[i], xw, prm)
+        # 4. sums in index order, and the checks
+        fx_piston = 0.0
+        for q in range(face_index.shape[0]):
+            fx_piston += piston_force(px[pad + face_index[q]], xw, prm.kw)
+        damping_power = _ordered_sum(power, 0, n)
+        loss = _ordered_sum(break_loss, 0, nb) if prm.base_on else 0.0
+        piston_power = fx_piston * (prm.vw if t >= prm.settle_time else 0.0)
+        if step > 0:
+            acc[ACC_WORK] += 0.5 * (acc[ACC_PISTON_POWER] + piston_power) * dt
+            acc[ACC_DISSIPATED] += 0.5 * (acc[ACC_DAMPING_POWER] + damping_power) * dt
+        acc[ACC_DISSIPATED] += loss
+        acc[ACC_PISTON_POWER] = piston_power
+        acc[ACC_DAMPING_POWER] = damping_power
+        acc[ACC_PISTON_FX] = fx_piston
+        if not np.isfinite(damping_power):
+            for i in range(n):
+                if not np.isfinite(power[i]):
+                    a = pad + i
+                    finite = True
+                    for c in range(3):
+                        finite = finite and np.isfinite(pn[c, a]) and np.isfinite(vn[c, a])
+                    error[0] = ERR_NONFINITE if not finite else ERR_OUTSIDE
+                    error[1] = i
+                    error[2] = step + 1
+                    return s + 1
+        if prm.base_on:
+            for i in range(nb):
+                if contact_err[i] != 0:
+                    error[0] = contact_err[i]
+                    error[1] = i
+                    error[2] = step
+                    return s + 1
+    return nsteps

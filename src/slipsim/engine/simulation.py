@@ -1,0 +1,272 @@
+"""The simulation: owns the state and the only time loop.
+
+Loop order (``Simulation.run``):
+
+1. ask every reporter for the next step it wants (the final step is always wanted);
+2. advance the compiled kernel to one step past it, in chunks short enough for
+   progress lines and Ctrl-C (the kernel runs many steps per call);
+3. build one :class:`Frame` of that step — both leapfrog buffers together hold
+   x(t) and v(t) — and hand it to every reporter that asked for it;
+4. repeat until the final step has been reported.
+
+A blow-up detected by the kernel raises :class:`SimulationBlowUp` naming the
+quantity, particle, step and time; reporters are closed by the caller.
+"""
+from __future__ import annotations
+
+import time as _time
+from functools import cached_property
+from typing import Callable, Iterable
+
+import numba
+import numpy as np
+
+from ..errors import ConfigError, SimulationBlowUp
+from ..interactions import gravity, piston
+from ..interactions.contacts import (
+    ERR_BROKEN_TABLE_FULL,
+    ERR_JUNCTION_TABLE_FULL,
+    ERR_OVERCOMPRESSED,
+    OVERCOMPRESSED,
+)
+from ..interactions.springs import lattice_energy
+from ..model.derived import derive
+from .kernels import (
+    ACC_DISSIPATED,
+    ACC_PISTON_FX,
+    ACC_WORK,
+    ERR_NONFINITE,
+    ERR_OUTSIDE,
+    advance,
+)
+from .system import build_system
+
+#: Below this many slider particles one thread is faster than starting a parallel region per step.
+SERIAL_BELOW = 2000
+#: Wall time one compiled call aims at, so that progress and Ctrl-C stay responsive.
+CHUNK_SECONDS = 0.25
+
+
+class Frame:
+    """The observed system at ``step`` (see :class:`slipsim.io.reporters.Frame`).
+
+    Valid only while reporters are being called: the next advance overwrites the
+    buffers it reads.  Every array it returns is a fresh copy.
+    """
+
+    def __init__(self, sim: "Simulation", step: int):
+        self._sim = sim
+        self.step = step
+        self.time = step * sim.derived.dt
+        s, b = sim.system, step % 2
+        self._pos = s.lattice(s.pos, b)                                         # x(t)
+        self._vel = 0.5 * (s.lattice(s.vel, b) + s.lattice(s.vel, 1 - b))      # v(t)
+
+    def positions(self) -> np.ndarray:
+        return self._pos.reshape(3, -1).T.copy()
+
+    def velocities(self) -> np.ndarray:
+        return self._vel.reshape(3, -1).T.copy()
+
+    @cached_property
+    def _series(self) -> dict:
+        sim, s, d = self._sim, self._sim.system, self._sim.derived
+        pos, vel = self._pos, self._vel
+        xw = float(piston.wall_position(self.time, s.params.x_w0, s.params.vw,
+                                        s.params.settle_time))
+        piston_force = np.array([s.acc[ACC_PISTON_FX], 0.0, 0.0])
+        v_bottom = self._vel[:, 0].reshape(3, -1)
+        base_force = (s.contact_force - s.contact_damping * v_bottom).sum(axis=1)
+        total = piston_force + base_force + np.array([0.0, 0.0, -d.mass_total * d.g])
+        face_x = pos[0, :, :, 0]
+        return {
+            "piston_position": xw,
+            "piston_force": piston_force,
+            "base_force": base_force,
+            "total_force": total,
+            "com_position": pos.reshape(3, -1).mean(axis=1),
+            "com_velocity": vel.reshape(3, -1).mean(axis=1),
+            "com_acceleration": total / d.mass_total,
+            "contacts": float(s.contact_count.sum()),
+            "energy_kinetic": 0.5 * d.m0 * float((vel * vel).sum()),
+            "energy_springs": lattice_energy(pos, d.k1, d.k2, d.l0),
+            "energy_contacts": sim.junction_energy(pos[:, 0]),
+            "energy_piston": piston.energy(face_x, xw, d.kw) if s.params.piston_on else 0.0,
+            "energy_gravity": gravity.energy(pos[2], d.m0, d.g),
+            "work_piston": float(s.acc[ACC_WORK]),
+            "energy_dissipated": float(s.acc[ACC_DISSIPATED]),
+        }
+
+    def series(self) -> dict:
+        return dict(self._series)
+
+    @cached_property
+    def _fields(self) -> dict:
+        sim, s = self._sim, self._sim.system
+        nx, ny, _ = s.shape
+        bottom = self._pos[:, 0]
+        v = np.moveaxis(self._vel[:, 0], 0, -1)
+        force = (s.contact_force - s.contact_damping * self._vel[:, 0].reshape(3, -1))
+        fields = {
+            "speed": np.sqrt((v * v).sum(axis=-1)),
+            "velocity": v,
+            "shear_force": force[0].reshape(ny, nx),
+            "normal_force": force[2].reshape(ny, nx),
+            "height": bottom[2].copy(),
+            "contacts": s.contact_count.reshape(ny, nx).astype(np.float64),
+            "dissipation": s.dissipation.reshape(ny, nx).copy(),
+            "displacement": np.moveaxis(bottom - sim._last_field_bottom, 0, -1),
+        }
+        # "since the previous frame": the next field frame starts from here
+        s.dissipation[...] = 0.0
+        sim._last_field_bottom = bottom.copy()
+        return fields
+
+    def fields(self) -> dict:
+        return dict(self._fields)
+
+
+class Simulation:
+    """A run of the slider-spring model.
+
+    >>> from slipsim.model.parameters import load_config
+    >>> sim = Simulation(load_config(None, ["run.steps=20", "slider.nx=4", "slider.ny=4"]))
+    >>> sim.run()
+    >>> sim.step > 20
+    True
+    """
+
+    def __init__(self, config, rng: np.random.Generator | None = None):
+        self.config = config
+        self.derived = derive(config)
+        self.seed_sequence = np.random.SeedSequence(config.seed)
+        if rng is None:
+            # one child per random component (only the base's roughness so far)
+            rng = np.random.default_rng(self.seed_sequence.spawn(1)[0])
+        self.system = build_system(config, self.derived, rng)
+        self.threads = self._choose_threads(config.integrator.threads)
+        self.step = 0             # the buffers hold x(t_step), v(t_step − dt/2)
+        self._next_observed = 0   # the first step not yet reported
+        self._last_field_bottom = self.system.lattice(self.system.pos, 0)[:, 0].copy()
+        self._init_half_step_velocity()
+
+    # -- set-up ------------------------------------------------------------------------
+    def _choose_threads(self, threads: int | None) -> int:
+        available = numba.config.NUMBA_NUM_THREADS
+        if threads is not None and threads > available:
+            raise ConfigError(f"integrator.threads: must be ≤ {available} on this machine "
+                              f"(got {threads})")
+        n = threads or available
+        if self.derived.n_slider < SERIAL_BELOW and threads is None:
+            n = 1
+        return n
+
+    def _init_half_step_velocity(self) -> None:
+        """Set v(−dt/2) = v(0) − F(0) dt/(2 m0) from one probe step on a copy of the state."""
+        s = self.system
+        saved = s.copy_state()
+        self._advance_kernel(0, 1)
+        kick = s.vel[1] - s.vel[0]          # F(0) dt / m0 (zero in the unused slots)
+        s.restore_state(saved)
+        s.vel[0] -= 0.5 * kick
+
+    # -- the loop ------------------------------------------------------------------------
+    def _advance_kernel(self, step0: int, n: int) -> int:
+        s = self.system
+        numba.set_num_threads(self.threads)
+        return advance(s.pos, s.vel, step0, n, *s.kernel_args())
+
+    def advance(self, n: int) -> None:
+        """Advance ``n`` steps (raises SimulationBlowUp if the state becomes unphysical)."""
+        done = self._advance_kernel(self.step, n)
+        self.step += done
+        if self.system.error[0] != 0:
+            raise SimulationBlowUp(self._blowup_message())
+
+    def run(self, steps: int | None = None, reporters: Iterable = (),
+            progress: Callable | None = None) -> None:
+        """Run until step ``steps`` (default: the configured total) has been reported."""
+        final = self.derived.steps if steps is None else steps
+        reporters = list(reporters)
+        particles = self.derived.n_slider
+        rate = None   # steps per second, measured
+        t_start = _time.perf_counter()
+        steps_start = self.step
+        while True:
+            wants = [w for r in reporters if (w := r.next_step(self._next_observed)) is not None]
+            target = min(min(wants, default=final), final)
+            while self.step < target + 1:
+                n = target + 1 - self.step
+                if rate is not None:
+                    n = min(n, max(1, int(rate * CHUNK_SECONDS)))
+                else:
+                    n = min(n, 10)
+                t0 = _time.perf_counter()
+                self.advance(n)
+                elapsed = _time.perf_counter() - t0
+                if elapsed > 0:
+                    rate = n / elapsed
+                if progress is not None:
+                    wall = _time.perf_counter() - t_start
+                    done = self.step - steps_start
+                    progress(step=min(self.step, final), total=final,
+                             sim_time=min(self.step, final) * self.derived.dt,
+                             particle_steps_per_s=particles * done / wall if wall > 0 else 0.0,
+                             eta_s=(final - self.step) / (done / wall) if done and wall > 0
+                             else float("nan"))
+            frame = Frame(self, target)
+            is_final = target == final
+            for r in reporters:
+                if is_final or r.next_step(target) == target:
+                    r.report(frame, final=is_final)
+            self._next_observed = target + 1
+            if is_final:
+                return
+
+    def observe_last(self, reporters: Iterable) -> int | None:
+        """Report the last complete state as the final frame (after Ctrl-C); returns its step."""
+        last = self.step - 1
+        if last < self._next_observed:
+            return None
+        frame = Frame(self, last)
+        for r in reporters:
+            r.report(frame, final=True)
+        self._next_observed = last + 1
+        return last
+
+    # -- observables needing the junction table ---------------------------------------------
+    def junction_energy(self, bottom: np.ndarray) -> float:
+        """½ kb (|d| − l0)² over the junctions; ``bottom`` is (3, ny, nx)."""
+        s, d = self.system, self.derived
+        jl = s.junctions
+        mask = jl >= 0
+        if not mask.any():
+            return 0.0
+        i, _ = np.nonzero(mask)
+        dvec = s.base[jl[mask]] - bottom.reshape(3, -1)[:, i].T
+        r = np.sqrt((dvec * dvec).sum(axis=1))
+        return 0.5 * d.kb * float(((r - d.l0) ** 2).sum())
+
+    def _blowup_message(self) -> str:
+        code, index, step = (int(v) for v in self.system.error)
+        nx, ny, _ = self.system.shape
+        ix, iy, iz = index % nx, (index // nx) % ny, index // (nx * ny)
+        where = f"particle {index} (ix={ix}, iy={iy}, iz={iz})"
+        when = f"at step {step} (t = {step * self.derived.dt:.6g} s)"
+        p = self.system.params
+        pos = self.system.lattice(self.system.pos, step % 2).reshape(3, -1)[:, index]
+        if code == ERR_NONFINITE:
+            what = "position or velocity is not finite"
+        elif code == ERR_OUTSIDE:
+            what = (f"left the domain: position ({pos[0]:.4g}, {pos[1]:.4g}, {pos[2]:.4g}) m "
+                    f"outside x [{p.x_lo:.3g}, {p.x_hi:.3g}], y [{p.y_lo:.3g}, {p.y_hi:.3g}], "
+                    f"z [{p.z_lo:.3g}, {p.z_hi:.3g}]")
+        elif code == ERR_OVERCOMPRESSED:
+            what = f"junction compressed below {OVERCOMPRESSED}·l0 (driven into the base)"
+        elif code == ERR_JUNCTION_TABLE_FULL:
+            what = "has more junctions than its table holds (adhesion reach too large?)"
+        elif code == ERR_BROKEN_TABLE_FULL:
+            what = "has more irreversibly broken junctions than its table holds"
+        else:
+            what = f"unknown error {code}"
+        return f"simulation blew up {when}: {where} {what}"

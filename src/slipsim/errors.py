@@ -1,0 +1,19 @@
+"""Exceptions with one-line messages meant for users (the CLI prints them as is)."""
+
+
+class SlipsimError(Exception):
+    """Base class; ``exit_code`` is what the CLI exits with."""
+
+    exit_code = 1
+
+
+class ConfigError(SlipsimError, ValueError):
+    """Bad input: the message names the field and what is allowed."""
+
+    exit_code = 2
+
+
+class SimulationBlowUp(SlipsimError, RuntimeError):
+    """The integration became unphysical (non-finite value, particle left the domain, ...)."""
+
+    exit_code = 3

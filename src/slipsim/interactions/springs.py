@@ -1,0 +1,60 @@
+"""Internal springs with relative-velocity damping (thesis eqs. 4.3–4.5, 4.13).
+
+Law for the bond from particle i to its neighbour j, ``d = r_j − r_i``:
+``F_i = k (|d| − eq) d/|d|  +  η (v_j − v_i)``, the full relative velocity damped
+(thesis eq. 4.5), ``η = q √(2 k m0)``.  Rest lengths are l0 (NN) and √2·l0 (NNN).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .._jit import law
+from ..model.lattice import NN_HALF, NNN_HALF, SQRT2
+
+
+@law
+def spring_damper(dx, dy, dz, dvx, dvy, dvz, k, rest, eta):
+    """Force on i: elastic part (fx, fy, fz) and damping part (gx, gy, gz)."""
+    s = k * (1.0 - rest / np.sqrt(dx * dx + dy * dy + dz * dz))
+    return s * dx, s * dy, s * dz, eta * dvx, eta * dvy, eta * dvz
+
+
+def forces_reference(pos, vel, i, j, k, rest, eta):
+    """NumPy twin: per-particle elastic and damping forces from a bond list.
+
+    ``pos``/``vel`` (n, 3); bonds ``i``–``j`` with per-bond ``k``, ``rest``, ``eta``.
+    Returns ``(elastic (n, 3), damping (n, 3), dissipation_rate (n,))`` where the
+    dissipation rate gives each end half of ``η |v_i − v_j|²``.
+    """
+    d = pos[j] - pos[i]
+    dv = vel[j] - vel[i]
+    r = np.linalg.norm(d, axis=1)
+    f = (k * (r - rest) / r)[:, None] * d
+    g = eta[:, None] * dv
+    n = len(pos)
+    elastic = np.zeros((n, 3))
+    damping = np.zeros((n, 3))
+    np.add.at(elastic, i, f)
+    np.add.at(elastic, j, -f)
+    np.add.at(damping, i, g)
+    np.add.at(damping, j, -g)
+    rate = 0.5 * eta * np.einsum("ij,ij->i", dv, dv)
+    diss = np.zeros(n)
+    np.add.at(diss, i, rate)
+    np.add.at(diss, j, rate)
+    return elastic, damping, diss
+
+
+def lattice_energy(pos, k1: float, k2: float, l0: float) -> float:
+    """Elastic energy ½ k (|d| − eq)² of every internal spring, ``pos`` shaped (3, nz, ny, nx)."""
+    nz, ny, nx = pos.shape[1:]
+    total = 0.0
+    for k, rest, offsets in ((k1, l0, NN_HALF), (k2, SQRT2 * l0, NNN_HALF)):
+        for dx, dy, dz in offsets:
+            a = pos[:, max(0, -dz):nz - max(0, dz), max(0, -dy):ny - max(0, dy),
+                    max(0, -dx):nx - max(0, dx)]
+            b = pos[:, max(0, dz):nz + min(0, dz), max(0, dy):ny + min(0, dy),
+                    max(0, dx):nx + min(0, dx)]
+            r = np.sqrt(((b - a) ** 2).sum(axis=0))
+            total += 0.5 * k * float(((r - rest) ** 2).sum())
+    return total

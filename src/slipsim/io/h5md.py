@@ -1,0 +1,453 @@
+"""H5MD 1.1 output: one ``run.h5`` per run, written with h5py.
+
+Layout (https://www.nongnu.org/h5md/h5md.html)::
+
+    /h5md                        version=[1, 1]; author (name), creator (name, version)
+    /observables/<name>/         step, time, value   -- every name in SERIES
+    /observables/bottom/<name>/  step, time, value   -- every name in FIELDS, (frame, ny, nx[, 3])
+    /particles/slider/box        dimension=3, boundary=[none, none, none]
+    /particles/slider/{position,velocity}/  step, time, value  (frame, n_slider, 3)
+    /particles/base/box, /particles/base/position (n_base, 3), time independent
+    /parameters                  version, seed, nx, ny, nz; config_toml, config_json; derived/
+
+Within one schedule (series, fields, snapshots) all elements share one ``step`` and one
+``time`` dataset through hard links, as H5MD allows, so they can never disagree.
+
+Crash safety
+------------
+A plain HDF5 file that is being modified is *not* safe against SIGKILL: HDF5 has no
+journal, its metadata cache writes B-tree nodes, heaps and object headers back in any
+order, and a file killed between two of those writes can be unreadable for good.  We
+use SWMR (single-writer/multiple-reader) write mode instead: there HDF5 orders every
+metadata write along flush dependencies so that the file on disk never points at
+something not yet written -- it is always a valid file for a reader, even while being
+written, which also means it stays valid when the writer dies at any moment (h5py docs,
+"SWMR"; HDF5 SWMR user's guide).  What SWMR needs and what we do:
+
+* file format >= v1.10 (``libver=("v110", "v110")``: new enough for SWMR, still
+  readable by any HDF5 >= 1.10, whatever newer library wrote it);
+* every group, dataset and attribute created *before* ``swmr_mode = True``; afterwards
+  datasets are only resized and written.  We create all of them in ``__init__``;
+* the file is built under a temporary name and hard-linked to ``run.h5`` only once it is
+  in SWMR mode, so ``run.h5`` is never a half-made non-SWMR file (and the link, unlike a
+  rename, refuses to replace an existing ``run.h5``);
+* a writer killed leaves the superblock's "open for SWMR write" flag set, so the file
+  must be *read* with ``swmr=True`` (``open_run`` does; plain ``h5py.File(p, "r")`` says
+  "file is already open for write", which ``h5clear -s run.h5`` clears).
+
+SWMR keeps the structure valid but does not make a batch of appends atomic: a dataset's
+new extent can reach the disk before its data (a reader then sees fill values).  So rows
+are buffered in memory and committed in two flushed phases: first ``time`` and every
+``value``, then ``step``.  A row whose ``step`` is on disk therefore has its time and values
+on disk too; ``step`` has fill value -1, and the reader keeps the rows before the first
+missing step.  Everything committed by the last complete flush survives a SIGKILL.
+Nothing here protects against power loss (no fsync): that is the OS page cache's business.
+"""
+from __future__ import annotations
+
+import getpass
+import json
+import os
+import tempfile
+import time as _time
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from slipsim.io.reporters import Frame, Periodic
+from slipsim.observables import FIELDS, SERIES, SNAPSHOT
+
+__all__ = ["H5MDWriter", "RUN_FILE", "CONFIG_FILE", "write_text_atomic"]
+
+RUN_FILE = "run.h5"
+CONFIG_FILE = "config.toml"
+
+#: HDF5 file-format bounds: v1.10 is the first with SWMR; pin it for portability.
+LIBVER = ("v110", "v110")
+#: Fill value of ``step`` datasets: marks rows whose step was never committed.
+STEP_FILL = -1
+
+_TARGET_CHUNK_BYTES = 1 << 20  # ~1 MiB chunks
+_SERIES_CHUNK_FRAMES = 64
+_FIELD_CHUNK_FRAMES = 8
+_SNAPSHOT_CHUNK_FRAMES = 4
+
+
+def write_text_atomic(path: str | os.PathLike, text: str) -> None:
+    """Write ``text`` to ``path`` via a temporary file in the same directory + rename."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+
+
+def _chunks(frame_shape: tuple[int, ...], max_frames: int) -> tuple[int, ...]:
+    """Chunk shape for a (frame, *frame_shape) float64 dataset: ~1 MiB, whole frames if they fit."""
+    per_frame = 8 * int(np.prod(frame_shape, dtype=np.int64))
+    if per_frame == 0:
+        return (max_frames,) + tuple(max(1, s) for s in frame_shape)
+    if per_frame <= _TARGET_CHUNK_BYTES:
+        return (max(1, min(max_frames, _TARGET_CHUNK_BYTES // per_frame)),) + frame_shape
+    # a frame bigger than the target: one frame per chunk, split evenly along the first axis
+    pieces = -(-per_frame // _TARGET_CHUNK_BYTES)
+    rows = max(1, -(-frame_shape[0] // pieces))
+    return (1, rows) + frame_shape[1:]
+
+
+def _attr_value(v):
+    """A value h5py can store as an attribute (scalars as they are, others as JSON)."""
+    if isinstance(v, np.generic):
+        v = v.item()
+    if isinstance(v, (bool, int, float, str)):
+        return v
+    if v is None:
+        return "null"
+    return json.dumps(v, default=str)
+
+
+def _author() -> str:
+    try:
+        return getpass.getuser()
+    except Exception:  # no user name in some containers
+        return "unknown"
+
+
+class _Schedule:
+    """One output schedule: its trigger, shared step/time datasets, value datasets and buffer.
+
+    Rows are copied straight into preallocated, reused numpy buffers (one copy per row,
+    no allocation in steady state) and written to the file as one slice per dataset.
+    """
+
+    def __init__(self, name: str, every: int, step_ds, time_ds, values: dict, shapes: dict):
+        self.name = name
+        self.trigger = Periodic(int(every))
+        self.step_ds = step_ds
+        self.time_ds = time_ds
+        self.values = values  # quantity name -> h5py.Dataset
+        self.shapes = shapes  # quantity name -> per-frame shape
+        self.last_step = -1  # last step recorded (buffered or written)
+        self.written = 0  # rows committed to the file
+        self.pending = 0  # rows buffered, not yet written
+        self.row_bytes = 16 + sum(8 * int(np.prod(sh, dtype=np.int64)) for sh in shapes.values())
+        self._cap = 0
+        self._steps = self._times = None
+        self._bufs: dict[str, np.ndarray] = {}
+
+    @property
+    def buf_bytes(self) -> int:
+        return self.pending * self.row_bytes
+
+    def wants(self, step: int, final: bool) -> bool:
+        if step <= self.last_step:  # never the same step twice
+            return False
+        return final or self.trigger(step)
+
+    def _grow(self) -> None:
+        cap = max(2 * self._cap, min(64, max(1, (1 << 20) // self.row_bytes)))
+        k = self.pending
+
+        def grown(old, shape, dtype):
+            new = np.empty((cap,) + shape, dtype=dtype)
+            if old is not None and k:
+                new[:k] = old[:k]
+            return new
+
+        self._steps = grown(self._steps, (), np.int64)
+        self._times = grown(self._times, (), np.float64)
+        self._bufs = {n: grown(self._bufs.get(n), sh, np.float64) for n, sh in self.shapes.items()}
+        self._cap = cap
+
+    def append(self, step: int, t: float, rows: dict) -> None:
+        if self.pending == self._cap:
+            self._grow()
+        k = self.pending
+        bufs = self._bufs
+        for name, shape in self.shapes.items():
+            try:
+                a = rows[name]
+            except KeyError:
+                raise ValueError(f"frame at step {step} lacks {self.name} quantity {name!r}") from None
+            sh = getattr(a, "shape", None)
+            if sh is None:
+                sh = () if isinstance(a, (float, int)) else np.shape(a)
+            if sh != shape:
+                raise ValueError(
+                    f"{self.name} quantity {name!r} at step {step} has shape {sh}, expected {shape}"
+                )
+            bufs[name][k] = a  # a copy: frames may be views of live state
+        self._steps[k] = step
+        self._times[k] = t
+        self.pending = k + 1  # only now is the row part of the buffer
+        self.last_step = int(step)
+
+    def write_values(self) -> None:
+        """Phase 1: append time and every value (not yet visible to readers: step is missing)."""
+        k = self.pending
+        if not k:
+            return
+        n0, n1 = self.written, self.written + k
+        self.time_ds.resize((n1,))
+        self.time_ds[n0:n1] = self._times[:k]
+        for name, ds in self.values.items():
+            ds.resize(n1, axis=0)
+            ds[n0:n1] = self._bufs[name][:k]
+
+    def write_steps(self) -> None:
+        """Phase 2 (after a flush of phase 1): append the steps, which commits the rows."""
+        k = self.pending
+        if not k:
+            return
+        n0, n1 = self.written, self.written + k
+        self.step_ds.resize((n1,))
+        self.step_ds[n0:n1] = self._steps[:k]
+        self.written = n1
+        self.pending = 0
+
+
+class H5MDWriter:
+    """Reporter writing an H5MD 1.1 file ``directory/run.h5`` (plus ``directory/config.toml``).
+
+    Three schedules -- series (SERIES, every ``series_every``), bottom-layer fields
+    (FIELDS, every ``field_every``) and slider snapshots (positions and velocities, every
+    ``snapshot_every``) -- each fire at the multiples of their period (so at step 0);
+    ``every = 0`` switches one off.  A frame reported with ``final=True`` is recorded by
+    all three, on schedule or not; no schedule records one step twice.
+
+    Rows are buffered in memory and written and flushed in batches, at most every
+    ``flush_seconds`` of wall time (sooner only when the buffer exceeds
+    ``max_buffer_bytes``), on :meth:`flush` and at :meth:`close`.  The file stays readable
+    if the process is killed at any moment; see the module docstring.
+
+    ``compression`` (None, "gzip" or "lzf") applies to fields and snapshots.  Off by
+    default: measured on 10^5-particle snapshots, gzip-1 + shuffle shrinks positions and
+    velocities only 1.1-1.3x at ~8x the write time (lzf: 1.0-1.2x, and only h5py reads it).
+    """
+
+    def __init__(
+        self,
+        directory: str | os.PathLike,
+        *,
+        config_toml: str,
+        config_json: str,
+        derived: dict,
+        seed: int,
+        version: str,
+        shape: tuple[int, int, int],
+        base_positions: np.ndarray,
+        series_every: int,
+        field_every: int,
+        snapshot_every: int,
+        flush_seconds: float = 2.0,
+        max_buffer_bytes: int = 256 << 20,
+        compression: str | None = None,
+    ):
+        self.directory = Path(directory)
+        self.path = self.directory / RUN_FILE
+        if self.path.exists():
+            raise FileExistsError(f"{self.path} exists already; refusing to overwrite it")
+        nx, ny, nz = (int(s) for s in shape)
+        if min(nx, ny, nz) < 1:
+            raise ValueError(f"slider shape must be positive, got {tuple(shape)}")
+        for label, every in (("series_every", series_every), ("field_every", field_every),
+                             ("snapshot_every", snapshot_every)):
+            if int(every) < 0:
+                raise ValueError(f"{label} must be >= 0, got {every}")
+        base = np.asarray(base_positions, dtype=np.float64).reshape(-1, 3)
+        self.shape = (nx, ny, nz)
+        self.n_slider = nx * ny * nz
+        self.flush_seconds = float(flush_seconds)
+        self.max_buffer_bytes = int(max_buffer_bytes)
+        self._closed = False
+        self._file: h5py.File | None = None
+
+        write_text_atomic(self.directory / CONFIG_FILE, config_toml)
+
+        # Build the whole file under a temporary name, switch it to SWMR, then link it.
+        fd, tmp = tempfile.mkstemp(dir=self.directory, prefix=f".{RUN_FILE}.", suffix=".partial")
+        os.close(fd)
+        try:
+            f = h5py.File(tmp, "w", libver=LIBVER, locking="best-effort",
+                          rdcc_nbytes=32 << 20, rdcc_nslots=10007)
+            self._file = f
+            self._build(f, config_toml=config_toml, config_json=config_json, derived=derived,
+                        seed=seed, version=version, base=base,
+                        every=(series_every, field_every, snapshot_every),
+                        compression=compression)
+            f.swmr_mode = True  # flushes; from here on only resize + write
+            try:
+                os.link(tmp, self.path)  # atomic and never replaces an existing run.h5
+            except FileExistsError:
+                raise FileExistsError(f"{self.path} exists already; refusing to overwrite it") from None
+            except OSError:  # file system without hard links
+                if self.path.exists():
+                    raise FileExistsError(f"{self.path} exists already; refusing to overwrite it") from None
+                os.rename(tmp, self.path)
+            else:
+                os.unlink(tmp)
+        except BaseException:
+            if self._file is not None:
+                try:
+                    self._file.close()
+                except Exception:
+                    pass
+                self._file = None
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass
+            self._closed = True
+            raise
+        self._last_flush = _time.monotonic()
+
+    # -- construction --------------------------------------------------------------
+
+    def _build(self, f, *, config_toml, config_json, derived, seed, version, base, every, compression):
+        nx, ny, nz = self.shape
+        h5md = f.create_group("h5md")
+        h5md.attrs["version"] = np.array([1, 1], dtype=np.int32)
+        h5md.create_group("author").attrs["name"] = _author()
+        creator = h5md.create_group("creator")
+        creator.attrs["name"] = "slipsim"
+        creator.attrs["version"] = str(version)
+
+        params = f.create_group("parameters")
+        params.attrs["version"] = str(version)
+        params.attrs["seed"] = np.int64(seed)
+        params.attrs["nx"] = np.int64(nx)
+        params.attrs["ny"] = np.int64(ny)
+        params.attrs["nz"] = np.int64(nz)
+        str_t = h5py.string_dtype("utf-8")
+        params.create_dataset("config_toml", data=config_toml, dtype=str_t)
+        params.create_dataset("config_json", data=config_json, dtype=str_t)
+        dgrp = params.create_group("derived")
+        for k, v in (derived or {}).items():
+            dgrp.attrs[str(k)] = _attr_value(v)
+
+        def box(group):
+            b = group.create_group("box")
+            b.attrs["dimension"] = np.int32(3)
+            b.attrs["boundary"] = np.array(["none"] * 3, dtype=h5py.string_dtype("ascii", 4))
+
+        def schedule(name, every, parent, quantities, frame_shape, max_frames, compress):
+            step_ds = time_ds = None
+            values, shapes = {}, {}
+            for qname, q in quantities.items():
+                g = parent.create_group(qname)
+                shp = frame_shape + ((3,) if q.vector else ())
+                if step_ds is None:
+                    c = (_SERIES_CHUNK_FRAMES,)
+                    step_ds = g.create_dataset("step", shape=(0,), maxshape=(None,), dtype=np.int64,
+                                               chunks=c, fillvalue=STEP_FILL)
+                    time_ds = g.create_dataset("time", shape=(0,), maxshape=(None,), dtype=np.float64,
+                                               chunks=c, fillvalue=np.nan)
+                    time_ds.attrs["unit"] = "s"
+                else:  # H5MD: step and time may be shared between elements by hard links
+                    g["step"] = step_ds
+                    g["time"] = time_ds
+                kw = {}
+                if compress and compression:
+                    # one frame per chunk: a compressed chunk is written once, never rewritten
+                    kw = dict(compression=compression, shuffle=True)
+                    if compression == "gzip":
+                        kw["compression_opts"] = 1
+                    max_frames = 1
+                v = g.create_dataset("value", shape=(0,) + shp, maxshape=(None,) + shp,
+                                     dtype=np.float64, chunks=_chunks(shp, max_frames),
+                                     fillvalue=np.nan, **kw)
+                v.attrs["unit"] = q.unit
+                values[qname] = v
+                shapes[qname] = shp
+            return _Schedule(name, every, step_ds, time_ds, values, shapes)
+
+        obs = f.create_group("observables")
+        series = schedule("series", every[0], obs, SERIES, (), _SERIES_CHUNK_FRAMES, False)
+        bottom = obs.create_group("bottom")
+        fields = schedule("fields", every[1], bottom, FIELDS, (ny, nx), _FIELD_CHUNK_FRAMES, True)
+
+        parts = f.create_group("particles")
+        slider = parts.create_group("slider")
+        box(slider)
+        snaps = schedule("snapshots", every[2], slider, SNAPSHOT, (self.n_slider,),
+                         _SNAPSHOT_CHUNK_FRAMES, True)
+        base_grp = parts.create_group("base")
+        box(base_grp)
+        bpos = base_grp.create_dataset("position", data=base)
+        bpos.attrs["unit"] = "m"
+
+        self._series, self._fields, self._snaps = series, fields, snaps
+        self._schedules = (series, fields, snaps)
+
+    # -- Reporter protocol -----------------------------------------------------------
+
+    def next_step(self, step: int) -> int | None:
+        """The smallest step >= ``step`` at which any schedule fires (None if all are off)."""
+        nexts = [n for s in self._schedules if (n := s.trigger.next_step(step)) is not None]
+        return min(nexts) if nexts else None
+
+    def report(self, frame: Frame, final: bool = False) -> None:
+        if self._closed:
+            raise RuntimeError("H5MDWriter.report() after close()")
+        step, t = int(frame.step), float(frame.time)
+        if self._series.wants(step, final):
+            self._series.append(step, t, frame.series())
+        if self._fields.wants(step, final):
+            self._fields.append(step, t, frame.fields())
+        if self._snaps.wants(step, final):
+            self._snaps.append(step, t, {"position": frame.positions(), "velocity": frame.velocities()})
+        if (
+            final
+            or _time.monotonic() - self._last_flush >= self.flush_seconds
+            or self._series.buf_bytes + self._fields.buf_bytes + self._snaps.buf_bytes
+            > self.max_buffer_bytes
+        ):
+            self.flush()
+
+    def flush(self) -> None:
+        """Write the buffered rows and flush the file (two phases: values, then steps)."""
+        if self._file is None:
+            return
+        if any(s.pending for s in self._schedules):
+            for s in self._schedules:
+                s.write_values()
+            self._file.flush()
+            for s in self._schedules:
+                s.write_steps()
+            self._file.flush()
+        self._last_flush = _time.monotonic()
+
+    def close(self) -> None:
+        """Flush what is buffered and close the file; safe to call more than once."""
+        if self._closed:
+            return
+        self._closed = True
+        f, self._file = self._file, None
+        if f is None:
+            return
+        try:
+            self._file = f
+            self.flush()
+        finally:
+            self._file = None
+            f.close()
+
+    def __enter__(self) -> "H5MDWriter":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        state = "closed" if self._closed else "open"
+        return f"H5MDWriter({str(self.path)!r}, {state})"

@@ -1,0 +1,237 @@
+"""Reading a run back: ``open_run(path) -> RunData`` with xarray datasets.
+
+Works on finished runs, on runs still being written (the writer uses SWMR) and on runs
+whose writer was killed: the file is opened read-only in SWMR-read mode without file
+locking, and each schedule is cut to the rows whose ``step`` was committed (see
+:mod:`slipsim.io.h5md`).  Everything is loaded into memory and the file is closed.
+"""
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import h5py
+import numpy as np
+import xarray as xr
+
+from slipsim.io.h5md import RUN_FILE, STEP_FILL
+from slipsim.observables import FIELDS, SERIES, SNAPSHOT
+
+__all__ = ["RunData", "open_run"]
+
+COMPONENTS = ("x", "y", "z")
+
+
+@dataclass(frozen=True, eq=False)
+class RunData:
+    """One run's output, in memory.
+
+    ``series``: dims (time[, component]); ``fields``: (time, y, x[, component]) with
+    coords x, y (nominal bottom-layer positions, m), ix, iy; ``snapshots``: position and
+    velocity (time, particle, component).  Each has coords ``time`` (s) and ``step``.
+    """
+
+    path: Path
+    series: xr.Dataset
+    fields: xr.Dataset
+    snapshots: xr.Dataset
+    base_positions: np.ndarray
+    config: dict
+    derived: dict
+    version: str
+    seed: int
+    shape: tuple[int, int, int] = field(default=(0, 0, 0))
+    config_toml: str = ""
+
+    @property
+    def directory(self) -> Path:
+        return self.path.parent
+
+    def __repr__(self) -> str:
+        return (
+            f"RunData({str(self.path)!r}, version={self.version!r}, seed={self.seed}, "
+            f"shape={self.shape}, series={self.series.sizes.get('time', 0)} frames, "
+            f"fields={self.fields.sizes.get('time', 0)} frames, "
+            f"snapshots={self.snapshots.sizes.get('time', 0)} frames)"
+        )
+
+
+def _open(path: Path) -> h5py.File:
+    # swmr=True: required for a file whose writer is alive or was killed (its superblock
+    # still says "open for SWMR write"); locking=False: never wait for, or trip over, the
+    # writer's lock (and work on file systems without flock).
+    try:
+        return h5py.File(path, "r", swmr=True, locking=False)
+    except OSError:
+        return h5py.File(path, "r", locking=False)  # e.g. a pre-v1.10 format file
+
+
+def _scalar(v):
+    if isinstance(v, bytes):
+        return v.decode("utf-8")
+    if isinstance(v, np.ndarray) and v.shape == ():
+        v = v[()]
+    if isinstance(v, np.generic):
+        return v.item()
+    return v
+
+
+def _text(ds) -> str:
+    v = ds.asstr()[()] if ds.dtype.kind in "OS" else ds[()]
+    return _scalar(v)
+
+
+def _committed(step: np.ndarray) -> int:
+    """Rows before the first uncommitted one (fill value) or the first non-increasing step."""
+    bad = step < 0
+    if step.size > 1:
+        bad[1:] |= np.diff(step) <= 0
+    hits = np.flatnonzero(bad)
+    return int(hits[0]) if hits.size else int(step.size)
+
+
+def _read_schedule(parent, names, quantities):
+    """Read a set of elements sharing one schedule; returns step, time, {name: (value, unit)}."""
+    groups = [(n, parent[n]) for n in names if n in parent and isinstance(parent[n], h5py.Group)
+              and "value" in parent[n]]
+    if not groups:
+        return np.zeros(0, np.int64), np.zeros(0), {}
+    # step first: whatever step row is on disk, its time and value rows were flushed before.
+    steps = [g["step"][()] for _, g in groups]
+    n = min(_committed(s) for s in steps)
+    step = steps[0][:n].astype(np.int64)
+    for s in steps[1:]:
+        if not np.array_equal(s[:n], step):
+            raise ValueError(f"{parent.file.filename}: elements of {parent.name} disagree on steps")
+    time_ds = groups[0][1]["time"]
+    n = min(n, time_ds.shape[0])
+    values = {}
+    for name, g in groups:
+        v = g["value"]
+        n = min(n, v.shape[0])
+        values[name] = v
+    step = step[:n]
+    time = time_ds[:n].astype(np.float64)
+    out = {name: (np.asarray(v[:n], dtype=np.float64), _scalar(v.attrs.get("unit", ""))) for name, v in values.items()}
+    return step, time, out
+
+
+def _coords(step, time):
+    return {
+        "time": ("time", time, {"unit": "s", "long_name": "simulated time"}),
+        "step": ("time", step, {"long_name": "integration step"}),
+    }
+
+
+def _description(name, quantities):
+    q = quantities.get(name)
+    return q.description if q is not None else ""
+
+
+def _ordered(group, known):
+    if group is None:
+        return []
+    present = [k for k in group.keys() if isinstance(group[k], h5py.Group) and "value" in group[k]]
+    return [k for k in known if k in present] + sorted(k for k in present if k not in known)
+
+
+def _series(f) -> xr.Dataset:
+    obs = f.get("observables")
+    names = _ordered(obs, SERIES)
+    step, time, vals = _read_schedule(obs, names, SERIES) if names else (np.zeros(0, np.int64), np.zeros(0), {})
+    data_vars = {}
+    for name, (v, unit) in vals.items():
+        dims = ("time", "component") if v.ndim == 2 else ("time",)
+        data_vars[name] = (dims, v, {"unit": unit, "description": _description(name, SERIES)})
+    coords = _coords(step, time)
+    if any(v.ndim == 2 for v, _ in vals.values()):
+        coords["component"] = ("component", list(COMPONENTS))
+    return xr.Dataset(data_vars, coords=coords)
+
+
+def _fields(f, nx, ny, l0) -> xr.Dataset:
+    bottom = f.get("observables/bottom")
+    names = _ordered(bottom, FIELDS)
+    step, time, vals = _read_schedule(bottom, names, FIELDS) if names else (np.zeros(0, np.int64), np.zeros(0), {})
+    data_vars = {}
+    for name, (v, unit) in vals.items():
+        dims = ("time", "y", "x", "component") if v.ndim == 4 else ("time", "y", "x")
+        data_vars[name] = (dims, v, {"unit": unit, "description": _description(name, FIELDS)})
+    ix, iy = np.arange(nx), np.arange(ny)
+    if l0 is None:
+        xattrs = yattrs = {"unit": "1", "long_name": "lattice index (l0 unknown)"}
+        x, y = ix.astype(np.float64), iy.astype(np.float64)
+    else:
+        x, y = ix * float(l0), iy * float(l0)
+        xattrs = {"unit": "m", "long_name": "nominal x of the bottom-layer lattice site (ix*l0)"}
+        yattrs = {"unit": "m", "long_name": "nominal y of the bottom-layer lattice site (iy*l0)"}
+    coords = _coords(step, time)
+    coords.update(
+        x=("x", x, xattrs), y=("y", y, yattrs), ix=("x", ix), iy=("y", iy),
+        component=("component", list(COMPONENTS)),
+    )
+    return xr.Dataset(data_vars, coords=coords)
+
+
+def _snapshots(f, nx, ny, nz) -> xr.Dataset:
+    slider = f.get("particles/slider")
+    names = _ordered(slider, SNAPSHOT)
+    step, time, vals = _read_schedule(slider, names, SNAPSHOT) if names else (np.zeros(0, np.int64), np.zeros(0), {})
+    data_vars = {
+        name: (("time", "particle", "component"), v, {"unit": unit, "description": _description(name, SNAPSHOT)})
+        for name, (v, unit) in vals.items()
+    }
+    n = nx * ny * nz
+    if vals:
+        n = next(iter(vals.values()))[0].shape[1]
+    p = np.arange(n)
+    coords = _coords(step, time)
+    coords["particle"] = ("particle", p)
+    coords["component"] = ("component", list(COMPONENTS))
+    if n == nx * ny * nz:  # particle index i + nx*j + nx*ny*k
+        coords.update(ix=("particle", p % nx), iy=("particle", (p // nx) % ny), iz=("particle", p // (nx * ny)))
+    return xr.Dataset(data_vars, coords=coords)
+
+
+def open_run(path) -> RunData:
+    """Read a run directory (or its ``run.h5``) into memory; see :class:`RunData`."""
+    p = Path(path)
+    file = p / RUN_FILE if p.is_dir() else p
+    if not file.is_file():
+        raise FileNotFoundError(f"no run file at {file}")
+    with _open(file) as f:
+        params = f.get("parameters")
+        pattrs = params.attrs if params is not None else {}
+        nx, ny, nz = (int(_scalar(pattrs.get(k, 0))) for k in ("nx", "ny", "nz"))
+        derived = {}
+        if params is not None and "derived" in params:
+            derived = {k: _scalar(v) for k, v in params["derived"].attrs.items()}
+        config_toml = _text(params["config_toml"]) if params is not None and "config_toml" in params else ""
+        version = _scalar(pattrs.get("version", ""))
+        if not version and "h5md/creator" in f:
+            version = _scalar(f["h5md/creator"].attrs.get("version", ""))
+        seed = pattrs.get("seed")
+        seed = int(_scalar(seed)) if seed is not None else None
+
+        series = _series(f)
+        fields = _fields(f, nx, ny, derived.get("l0"))
+        snapshots = _snapshots(f, nx, ny, nz)
+        base = f.get("particles/base/position")
+        base_positions = np.asarray(base[()], dtype=np.float64).reshape(-1, 3) if base is not None else np.zeros((0, 3))
+
+    for ds in (series, fields, snapshots):
+        ds.attrs.update(source=str(file), slipsim_version=str(version))
+    return RunData(
+        path=file,
+        series=series,
+        fields=fields,
+        snapshots=snapshots,
+        base_positions=base_positions,
+        config=tomllib.loads(config_toml) if config_toml else {},
+        derived=derived,
+        version=str(version),
+        seed=seed,
+        shape=(nx, ny, nz),
+        config_toml=config_toml,
+    )

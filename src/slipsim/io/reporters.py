@@ -1,0 +1,65 @@
+"""The reporter protocol: how outputs plug into the simulation loop.
+
+A reporter (OpenMM's word; HOOMD calls them writers) says at which step it next
+wants to see the system, and is then handed a read-only :class:`Frame` of that
+step.  The loop advances exactly to the nearest requested step, so output costs
+nothing in between.  Reporters never change the state.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Periodic:
+    """Trigger firing every ``every`` steps (and never when ``every`` is 0)."""
+
+    every: int
+
+    def __call__(self, step: int) -> bool:
+        return self.every > 0 and step % self.every == 0
+
+    def next_step(self, step: int) -> int | None:
+        """The first step >= ``step`` at which the trigger fires."""
+        if self.every <= 0:
+            return None
+        return -(-step // self.every) * self.every
+
+
+@runtime_checkable
+class Frame(Protocol):
+    """The observed system at one step (all arrays read-only, SI units).
+
+    Computed lazily and cached: a reporter that asks only for the series does
+    not pay for the fields.
+    """
+
+    step: int
+    time: float
+
+    def series(self) -> dict[str, float | np.ndarray]:
+        """Whole-slider observables, keys of :data:`slipsim.observables.SERIES`."""
+
+    def fields(self) -> dict[str, np.ndarray]:
+        """Bottom-layer fields, keys of :data:`slipsim.observables.FIELDS`, (ny, nx) [+ (3,)]."""
+
+    def positions(self) -> np.ndarray:
+        """(n_slider, 3) slider positions, particle index i + nx*j + nx*ny*k."""
+
+    def velocities(self) -> np.ndarray:
+        """(n_slider, 3) slider velocities."""
+
+
+@runtime_checkable
+class Reporter(Protocol):
+    def next_step(self, step: int) -> int | None:
+        """The first step >= ``step`` at which this reporter wants a frame, or None."""
+
+    def report(self, frame: Frame, final: bool = False) -> None:
+        """Record ``frame``; ``final`` marks the last frame of the run (always recorded)."""
+
+    def close(self) -> None:
+        """Flush and release resources; called once, also after errors and Ctrl-C."""

@@ -1,0 +1,204 @@
+"""Derived parameters (thesis ch. 4 and 6), computed in one place: :func:`derive`.
+
+Everything else (engine, writers, CLI) reads these values instead of
+recomputing them, so a correction to a formula lands everywhere at once.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import TYPE_CHECKING, ClassVar
+
+if TYPE_CHECKING:
+    from slipsim.model.parameters import SimulationConfig
+
+__all__ = ["Derived", "derive", "calibration_warnings"]
+
+
+@dataclass(frozen=True)
+class Derived:
+    """Derived parameters in SI units; see ``Derived.units``."""
+
+    l0: float
+    m0: float
+    E0: float
+    density: float
+    k1: float
+    k2: float
+    kb: float
+    kw: float
+    eta1: float
+    eta2: float
+    eta_contact: float
+    tau: float
+    dt: float
+    omega_max: float
+    omega_max_dt: float
+    gamma_max: float
+    dt_stable: float
+    vw: float
+    g: float
+    compression: float
+    gravity_max: float
+    c_L: float
+    c_T: float
+    nx: int
+    ny: int
+    nz: int
+    n_slider: int
+    n_bottom: int
+    base_nx: int
+    base_ny: int
+    n_base: int
+    steps: int
+    settle_steps: int
+    mass_total: float
+    weight: float
+
+    units: ClassVar[dict[str, str]] = {
+        "l0": "m", "m0": "kg", "E0": "Pa", "density": "kg/m^3",
+        "k1": "N/m", "k2": "N/m", "kb": "N/m", "kw": "N/m",
+        "eta1": "kg/s", "eta2": "kg/s", "eta_contact": "kg/s",
+        "tau": "s", "dt": "s", "omega_max": "rad/s", "omega_max_dt": "1",
+        "gamma_max": "1/s", "dt_stable": "s",
+        "vw": "m/s", "g": "m/s^2", "compression": "1", "gravity_max": "m/s^2",
+        "c_L": "m/s", "c_T": "m/s",
+        "nx": "1", "ny": "1", "nz": "1", "n_slider": "1", "n_bottom": "1",
+        "base_nx": "1", "base_ny": "1", "n_base": "1", "steps": "1", "settle_steps": "1",
+        "mass_total": "kg", "weight": "N",
+    }
+
+    def as_dict(self) -> dict[str, float | int]:
+        """Flat dict of plain Python floats and ints (JSON-ready)."""
+        out: dict[str, float | int] = {}
+        for f in fields(self):
+            v = getattr(self, f.name)
+            out[f.name] = int(v) if f.type in ("int", int) else float(v)
+        return out
+
+
+def derive(cfg: "SimulationConfig") -> Derived:
+    """All derived parameters of ``cfg``; the only place they are computed."""
+    mat, s = cfg.material, cfg.slider
+    m0, E0 = mat.particle_mass, mat.youngs_modulus
+    if mat.l0 is not None:
+        l0, density = mat.l0, m0 / mat.l0**3
+    else:
+        density = mat.density if mat.density is not None else 1180.0
+        l0 = (m0 / density) ** (1.0 / 3.0)
+
+    k1 = 0.75 * E0 * l0  # thesis eq. 4.16 (eq. 6.1's 2*l0 is a misprint)
+    k2 = mat.k2_ratio * k1
+    kb = cfg.contact.kb_ratio * k1
+    kw = cfg.piston.kw_ratio * k1
+
+    q, qc = cfg.damping.q, cfg.damping.q_contact
+    qc = q if qc is None else qc
+    eta1 = q * math.sqrt(2.0 * k1 * m0)
+    eta2 = q * math.sqrt(2.0 * k2 * m0)
+    eta_contact = qc * math.sqrt(2.0 * kb * m0)
+
+    tau = math.sqrt(m0 / k1)
+    dt = cfg.integrator.dt if cfg.integrator.dt is not None else tau / 5.0
+    omega_max = math.sqrt((4.0 * k1 + 8.0 * k2) / m0)
+    # Fastest damping rate: the damping matrix of full-vector damping on the lattice has
+    # Bloch eigenvalues Σ_j η_j (1 − cos k·r_j), largest at k = (π,π,π), (π,π,0) or (π,0,0);
+    # a bottom particle adds up to ~4 junction dampers.
+    gamma_max = (max(12.0 * eta1, 8.0 * eta1 + 16.0 * eta2, 4.0 * eta1 + 16.0 * eta2)
+                 + (4.0 * eta_contact if cfg.base.enabled else 0.0)) / m0
+    # Leapfrog with the damping force from v(t − dt/2) is stable for a mode (ω, γ) when
+    # (ω dt)² + 2 γ dt < 4 (|eigenvalues| ≤ 1); with γ = 0 this is dt < 2/ω.
+    dt_stable = (math.sqrt(gamma_max**2 + 4.0 * omega_max**2) - gamma_max) / omega_max**2
+
+    nx, ny, nz = s.nx, s.ny, s.nz
+    # Load: eqs. 6.4-6.5 with Nz (the layers pressing on a bottom junction), not eq. 6.17's Nx.
+    if cfg.load.compression is not None:
+        g = cfg.load.compression * kb * l0 / (nz * m0)
+    else:
+        g = cfg.load.gravity if cfg.load.gravity is not None else 9.81
+    compression = nz * m0 * g / (kb * l0)
+    gravity_max = 0.1 * kb * l0 / (nz * m0)
+
+    if cfg.base.enabled:
+        base_nx = cfg.base.length if cfg.base.length is not None else 5 * nx
+        base_ny = cfg.base.width if cfg.base.width is not None else ny + 4
+    else:
+        base_nx = base_ny = 0
+
+    if cfg.run.steps is not None:
+        steps = cfg.run.steps
+    elif cfg.run.time is not None:
+        steps = round(cfg.run.time / dt)
+    else:
+        steps = 1000
+    n_slider = nx * ny * nz
+    mass_total = n_slider * m0
+
+    return Derived(
+        l0=l0, m0=m0, E0=E0, density=density,
+        k1=k1, k2=k2, kb=kb, kw=kw,
+        eta1=eta1, eta2=eta2, eta_contact=eta_contact,
+        tau=tau, dt=dt, omega_max=omega_max, omega_max_dt=omega_max * dt,
+        gamma_max=gamma_max, dt_stable=dt_stable,
+        vw=cfg.piston.velocity if cfg.piston.enabled else 0.0,
+        g=g, compression=compression, gravity_max=gravity_max,
+        c_L=l0 * math.sqrt((k1 + 2.0 * k2) / m0), c_T=l0 * math.sqrt(k2 / m0),
+        nx=nx, ny=ny, nz=nz, n_slider=n_slider, n_bottom=nx * ny,
+        base_nx=base_nx, base_ny=base_ny, n_base=base_nx * base_ny,
+        steps=steps, settle_steps=round(cfg.run.settle_time / dt),
+        mass_total=mass_total, weight=mass_total * g,
+    )
+
+
+def calibration_warnings(cfg: "SimulationConfig", d: Derived) -> list[str]:
+    """One line per violated calibration rule of the thesis (empty when all hold)."""
+    w: list[str] = []
+    kb_r, kw_r = cfg.contact.kb_ratio, cfg.piston.kw_ratio
+    base_on, piston_on = cfg.base.enabled, cfg.piston.enabled
+    # Rules about junctions only matter with a base, rules about the piston only with one.
+    if base_on and not 0.9 <= kb_r <= 1.0:
+        w.append(f"contact.kb_ratio = {kb_r:g}: kb/k1 should lie in [0.9, 1] (thesis eq. 6.2)")
+    if piston_on and not 0.9 <= kw_r <= 1.0:
+        w.append(f"piston.kw_ratio = {kw_r:g}: kw/k1 should lie in [0.9, 1] (thesis eq. 6.6)")
+    if base_on and d.compression > 0.1:
+        w.append(
+            f"load: g' = {d.g:.4g} m/s^2 above g'_max = {d.gravity_max:.4g} m/s^2, "
+            f"contact compression {d.compression:.3g} > 0.1 (thesis eqs. 6.4-6.5)"
+        )
+    if d.dt > d.tau / 5.0 * (1 + 1e-12):
+        w.append(
+            f"integrator.dt = {d.dt:.4g} s > tau/5 = {d.tau / 5:.4g} s: an oscillation is "
+            "resolved by fewer than ~30 steps (thesis §6.3)"
+        )
+    if piston_on and d.vw * d.dt > 0.01 * d.l0:
+        w.append(
+            f"piston.velocity: vw*dt = {d.vw * d.dt:.3g} m > 0.01*l0 = {0.01 * d.l0:.3g} m, "
+            "sliding velocity not low (thesis eq. 6.13, vw*dt << l0)"
+        )
+    if d.E0 < 1e8:
+        w.append(
+            f"material.youngs_modulus = {d.E0:.3g} Pa < 1e8 Pa: the block deforms "
+            "instead of sliding as a whole (thesis §6.1)"
+        )
+    if base_on and d.base_nx < 3 * d.nx:
+        w.append(
+            f"base.length = {d.base_nx} < 3*nx = {3 * d.nx}: the slider may run off "
+            "the base (thesis §6.7)"
+        )
+    if base_on and d.base_ny <= d.ny:
+        w.append(
+            f"base.width = {d.base_ny} ≤ ny = {d.ny}: the base should be wider than "
+            "the slider (thesis §6.7)"
+        )
+    if d.dt >= d.dt_stable:
+        w.append(
+            f"integrator.dt = {d.dt:.4g} s ≥ the stability limit {d.dt_stable:.4g} s "
+            f"(omega_max*dt = {d.omega_max_dt:.3g}, damping rate {d.gamma_max:.3g}/s): "
+            "the integration is unstable (allowed by integrator.allow_unstable)"
+        )
+    if piston_on and d.steps > 0 and d.settle_steps >= d.steps:
+        w.append(
+            f"run.settle_time = {cfg.run.settle_time:g} s ≥ run time "
+            f"{d.steps * d.dt:.4g} s: the piston would never move"
+        )
+    return w

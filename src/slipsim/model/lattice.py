@@ -1,0 +1,85 @@
+"""The slider: a simple cubic lattice of point masses (thesis §4.2–4.3).
+
+Particle (ix, iy, iz) has index ``ix + nx*iy + nx*ny*iz`` (thesis §5.2); the
+bottom layer is ``iz = 0``.  Each particle is joined to its nearest neighbours
+(distance l0, stiffness k1) and to its face-diagonal next-nearest neighbours
+(distance √2·l0, stiffness k2); there are no body diagonals, so an interior
+particle has 6 + 12 = 18 neighbours and a corner 3 + 3 = 6.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: Nearest-neighbour offsets (dx, dy, dz), all six.
+NN_OFFSETS = ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1))
+#: Face-diagonal next-nearest offsets, all twelve.
+NNN_OFFSETS = tuple(
+    (a, b, 0) for a in (1, -1) for b in (1, -1)
+) + tuple((a, 0, c) for a in (1, -1) for c in (1, -1)) + tuple(
+    (0, b, c) for b in (1, -1) for c in (1, -1)
+)
+#: One of each ±pair: every bond listed once (for energies and bond lists).
+NN_HALF = ((1, 0, 0), (0, 1, 0), (0, 0, 1))
+NNN_HALF = ((1, 1, 0), (1, -1, 0), (1, 0, 1), (1, 0, -1), (0, 1, 1), (0, 1, -1))
+
+SQRT2 = math.sqrt(2.0)
+
+
+def offset_table(k1: float, k2: float, eta1: float, eta2: float, l0: float):
+    """All 18 neighbour offsets with their spring constant, rest length and damping.
+
+    Returns ``(offsets (18, 3) int64, stiffness (18,), rest_length (18,), eta (18,))``.
+    The rest lengths are the exact initial distances l0 and √2·l0 of the regular lattice.
+    """
+    offsets = np.array(NN_OFFSETS + NNN_OFFSETS, dtype=np.int64)
+    nn = len(NN_OFFSETS)
+    stiffness = np.where(np.arange(18) < nn, k1, k2).astype(np.float64)
+    rest = np.where(np.arange(18) < nn, l0, SQRT2 * l0).astype(np.float64)
+    eta = np.where(np.arange(18) < nn, eta1, eta2).astype(np.float64)
+    return offsets, stiffness, rest, eta
+
+
+def slider_positions(nx: int, ny: int, nz: int, l0: float, origin=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """Initial (n, 3) positions, regular spacing l0, particle (0,0,0) at ``origin``."""
+    iz, iy, ix = np.meshgrid(np.arange(nz), np.arange(ny), np.arange(nx), indexing="ij")
+    pos = np.stack([ix.ravel(), iy.ravel(), iz.ravel()], axis=1) * l0
+    return pos + np.asarray(origin, dtype=np.float64)
+
+
+def lattice_indices(nx: int, ny: int, nz: int) -> np.ndarray:
+    """(n, 3) integer lattice coordinates (ix, iy, iz) in index order."""
+    iz, iy, ix = np.meshgrid(np.arange(nz), np.arange(ny), np.arange(nx), indexing="ij")
+    return np.stack([ix.ravel(), iy.ravel(), iz.ravel()], axis=1)
+
+
+def bond_list(nx: int, ny: int, nz: int):
+    """Every internal spring once: ``(i, j, nearest)`` with ``nearest`` True for NN bonds."""
+    idx = np.arange(nx * ny * nz).reshape(nz, ny, nx)
+    first, second, kind = [], [], []
+    for nearest, offsets in ((True, NN_HALF), (False, NNN_HALF)):
+        for dx, dy, dz in offsets:
+            src = idx[max(0, -dz):nz - max(0, dz), max(0, -dy):ny - max(0, dy),
+                      max(0, -dx):nx - max(0, dx)]
+            dst = idx[max(0, dz):nz - max(0, -dz) or None, max(0, dy):ny - max(0, -dy) or None,
+                      max(0, dx):nx - max(0, -dx) or None]
+            first.append(src.ravel())
+            second.append(dst.ravel())
+            kind.append(np.full(src.size, nearest))
+    return np.concatenate(first), np.concatenate(second), np.concatenate(kind)
+
+
+def neighbour_counts(nx: int, ny: int, nz: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per particle, the number of NN and of NNN neighbours (from the bond list)."""
+    i, j, nearest = bond_list(nx, ny, nz)
+    n = nx * ny * nz
+    nn = np.bincount(i[nearest], minlength=n) + np.bincount(j[nearest], minlength=n)
+    nnn = np.bincount(i[~nearest], minlength=n) + np.bincount(j[~nearest], minlength=n)
+    return nn, nnn
+
+
+def trailing_face(positions: np.ndarray, l0: float) -> np.ndarray:
+    """Particles the piston pushes: initial x within 0.25·l0 of the minimum (thesis ``find_wall``)."""
+    x = positions[:, 0]
+    return (x - x.min()) < 0.25 * l0

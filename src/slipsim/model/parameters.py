@@ -1,0 +1,393 @@
+"""Typed, validated, frozen simulation configuration (TOML, SI units).
+
+``load_config`` is the way in: it reads a TOML file or a packaged preset, applies
+``--set`` overrides and turns every validation problem into a one-line
+:class:`~slipsim.errors.ConfigError` naming the field and what is allowed.
+Defaults that depend on other values (density, q_contact, base size) are filled
+in here, so a ``SimulationConfig`` is always fully resolved.
+"""
+from __future__ import annotations
+
+import tomllib
+from importlib import resources
+from pathlib import Path
+from typing import Any, Literal, Sequence
+
+import tomli_w
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from slipsim.errors import ConfigError
+
+__all__ = [
+    "SliderConfig", "MaterialConfig", "DampingConfig", "BaseConfig", "ContactConfig",
+    "PistonConfig", "LoadConfig", "IntegratorConfig", "RunConfig", "OutputConfig",
+    "SimulationConfig", "PRESETS", "load_config", "config_to_dict", "config_to_toml",
+]
+
+PMMA_DENSITY = 1180.0  # kg/m^3, used when neither material.l0 nor material.density is given
+EARTH_GRAVITY = 9.81  # m/s^2, used when neither load.gravity nor load.compression is given
+DEFAULT_STEPS = 1000
+
+#: Packaged presets, loadable by bare name.
+PRESETS = ("thesis", "onset")
+
+# Pairs of keys of which at most one may be given.  An override of one member
+# drops the other from the loaded file, so `--set run.steps=100` works on a
+# preset that gives run.time.
+_EXCLUSIVE = {
+    ("material", "l0"): ("material", "density"),
+    ("material", "density"): ("material", "l0"),
+    ("load", "gravity"): ("load", "compression"),
+    ("load", "compression"): ("load", "gravity"),
+    ("run", "steps"): ("run", "time"),
+    ("run", "time"): ("run", "steps"),
+}
+
+_STRICT = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, strict=True)
+
+
+class _Section(BaseModel):
+    model_config = _STRICT
+
+
+def _fill(model: BaseModel, name: str, value: Any) -> None:
+    # Resolve a dependent default inside an "after" validator: the model is
+    # frozen, so write straight into its field storage (nothing else is cached yet).
+    model.__dict__[name] = value
+
+
+def _one_of(data: Any, a: str, b: str, section: str, default: tuple[str, Any]) -> Any:
+    """Refuse both ``a`` and ``b``; give ``default`` when neither is there."""
+    if not isinstance(data, dict):
+        return data  # let pydantic report the type error
+    has_a, has_b = data.get(a) is not None, data.get(b) is not None
+    if has_a and has_b:
+        raise ValueError(f"{section}: give either {a} or {b}, not both")
+    if not has_a and not has_b:
+        return {**data, default[0]: default[1]}
+    return data
+
+
+class SliderConfig(_Section):
+    nx: int = Field(10, ge=2, le=10000)
+    ny: int = Field(10, ge=2, le=10000)
+    nz: int = Field(4, ge=2, le=10000)
+    drop_height: float = Field(0.0, ge=0)
+
+
+class MaterialConfig(_Section):
+    l0: float | None = Field(None, gt=0)
+    density: float | None = Field(None, gt=0)
+    youngs_modulus: float = Field(1e8, gt=0)
+    particle_mass: float = Field(5e-4, gt=0)
+    k2_ratio: float = Field(0.5, gt=0, le=10)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _l0_or_density(cls, data: Any) -> Any:
+        return _one_of(data, "l0", "density", "material", ("density", PMMA_DENSITY))
+
+
+class DampingConfig(_Section):
+    q: float = Field(0.1, ge=0, le=1)
+    q_contact: float | None = Field(None, ge=0, le=1)
+
+    @model_validator(mode="after")
+    def _resolve(self) -> "DampingConfig":
+        if self.q_contact is None:
+            _fill(self, "q_contact", self.q)
+        return self
+
+
+class BaseConfig(_Section):
+    enabled: bool = True
+    roughness: float = Field(0.05, ge=0, le=0.5)
+    distribution: Literal["uniform", "gaussian"] = "uniform"
+    length: int | None = Field(None, ge=1)  # default 5*nx, filled in by SimulationConfig
+    width: int | None = Field(None, ge=1)  # default ny + 4, filled in by SimulationConfig
+
+
+class ContactConfig(_Section):
+    kb_ratio: float = Field(1.0, gt=0, le=10)
+    adhesion: float = Field(1.0, ge=1, le=10)
+    critical_force: float | None = Field(None, gt=0)
+    irreversible: bool = False
+
+    @model_validator(mode="after")
+    def _irreversible_needs_force(self) -> "ContactConfig":
+        if self.irreversible and self.critical_force is None:
+            raise ValueError(
+                "contact.irreversible: true requires contact.critical_force to be set"
+            )
+        return self
+
+
+class PistonConfig(_Section):
+    enabled: bool = True
+    velocity: float = Field(0.1, ge=0)
+    kw_ratio: float = Field(1.0, gt=0, le=10)
+    gap: float = Field(0.0, ge=0)
+
+
+class LoadConfig(_Section):
+    gravity: float | None = Field(None, ge=0)
+    compression: float | None = Field(None, ge=0, lt=0.5)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _gravity_or_compression(cls, data: Any) -> Any:
+        return _one_of(data, "gravity", "compression", "load", ("gravity", EARTH_GRAVITY))
+
+
+class IntegratorConfig(_Section):
+    dt: float | None = Field(None, gt=0)  # None: tau/5 (see derived.derive)
+    threads: int | None = Field(None, ge=1)  # None: all cores
+    allow_unstable: bool = False
+
+
+class RunConfig(_Section):
+    steps: int | None = Field(None, ge=0)
+    time: float | None = Field(None, ge=0)
+    settle_time: float = Field(0.0, ge=0)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _steps_or_time(cls, data: Any) -> Any:
+        return _one_of(data, "steps", "time", "run", ("steps", DEFAULT_STEPS))
+
+
+class OutputConfig(_Section):
+    series_every: int = Field(100, ge=0)
+    field_every: int = Field(1000, ge=0)
+    snapshot_every: int = Field(10000, ge=0)
+
+
+class SimulationConfig(_Section):
+    seed: int = Field(0, ge=0)
+    slider: SliderConfig = Field(default_factory=SliderConfig)
+    material: MaterialConfig = Field(default_factory=MaterialConfig)
+    damping: DampingConfig = Field(default_factory=DampingConfig)
+    base: BaseConfig = Field(default_factory=BaseConfig)
+    contact: ContactConfig = Field(default_factory=ContactConfig)
+    piston: PistonConfig = Field(default_factory=PistonConfig)
+    load: LoadConfig = Field(default_factory=LoadConfig)
+    integrator: IntegratorConfig = Field(default_factory=IntegratorConfig)
+    run: RunConfig = Field(default_factory=RunConfig)
+    output: OutputConfig = Field(default_factory=OutputConfig)
+
+    @model_validator(mode="after")
+    def _cross_checks(self) -> "SimulationConfig":
+        s, b = self.slider, self.base
+        if b.length is None:
+            _fill(b, "length", 5 * s.nx)
+        if b.width is None:
+            _fill(b, "width", s.ny + 4)
+        if b.enabled and b.length < s.nx:
+            raise ValueError(f"base.length: must be ≥ slider.nx = {s.nx} (got {b.length})")
+        if b.enabled and b.width < s.ny:
+            raise ValueError(f"base.width: must be ≥ slider.ny = {s.ny} (got {b.width})")
+
+        from slipsim.model.derived import derive  # derived.py imports this module
+
+        d = derive(self)
+        if d.dt >= d.dt_stable and not self.integrator.allow_unstable:
+            raise ValueError(
+                f"integrator.dt: must be < {d.dt_stable:.4g} s for a stable integration "
+                f"(2/ω_max = {2 / d.omega_max:.4g} s, less with damping) (got {d.dt:.4g}); "
+                "set integrator.allow_unstable = true to run anyway"
+            )
+        return self
+
+
+# ----------------------------------------------------------------------------
+# Loading
+
+
+def load_config(
+    source: str | Path | None, overrides: Sequence[str] = ()
+) -> SimulationConfig:
+    """Read a TOML file, a preset name or (None) the defaults, apply ``overrides``."""
+    raw = {} if source is None else _read_source(source)
+    set_by_override: set[tuple[str, ...]] = set()
+    for item in overrides:
+        _apply_override(raw, item, set_by_override)
+    return validate_config(raw)
+
+
+def validate_config(raw: dict[str, Any]) -> SimulationConfig:
+    """Validate a plain dict; errors become one-line ConfigErrors."""
+    try:
+        return SimulationConfig.model_validate(raw)
+    except ValidationError as exc:
+        raise ConfigError(_format_validation_error(exc)) from None
+
+
+def _read_source(source: str | Path) -> dict[str, Any]:
+    path = Path(source)
+    if not path.exists() and str(source) in PRESETS:
+        ref = resources.files("slipsim") / "presets" / f"{source}.toml"
+        text, where = ref.read_text(encoding="utf-8"), f"preset {source}"
+    else:
+        try:
+            text, where = path.read_text(encoding="utf-8"), str(path)
+        except FileNotFoundError:
+            raise ConfigError(
+                f"{source}: no such config file or preset (presets: {', '.join(PRESETS)})"
+            ) from None
+        except UnicodeDecodeError:
+            raise ConfigError(f"{source}: invalid TOML: not UTF-8 text") from None
+        except OSError as exc:
+            raise ConfigError(f"{source}: cannot read: {exc.strerror or exc}") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{where}: invalid TOML: {exc}") from None
+
+
+def _parse_value(text: str) -> Any:
+    # TOML value syntax, falling back to a bare string (`--set base.distribution=gaussian`).
+    try:
+        parsed = tomllib.loads(f"v = {text}")
+    except tomllib.TOMLDecodeError:
+        return text
+    return parsed["v"] if parsed.keys() == {"v"} else text
+
+
+def _apply_override(raw: dict[str, Any], item: str, set_by_override: set) -> None:
+    key, sep, value = item.partition("=")
+    key = key.strip()
+    parts = tuple(p.strip() for p in key.split("."))
+    if not sep or not all(parts) or len(parts) > 2:
+        raise ConfigError(
+            f"--set {item}: expected KEY=VALUE with KEY as section.key or a top-level key "
+            "(e.g. slider.nx=20, seed=3)"
+        )
+    parsed = _parse_value(value.strip())
+    if len(parts) == 1:
+        old = raw.get(parts[0])
+        if isinstance(old, dict) and isinstance(parsed, dict):
+            raw[parts[0]] = {**old, **parsed}
+        else:
+            raw[parts[0]] = parsed
+    else:
+        section, name = parts
+        table = raw.setdefault(section, {})
+        if not isinstance(table, dict):
+            raise ConfigError(f"--set {item}: {section} is not a table (got {table!r})")
+        table[name] = parsed
+        other = _EXCLUSIVE.get(parts)
+        if other and other not in set_by_override:
+            table.pop(other[1], None)
+    set_by_override.add(parts)
+
+
+# ----------------------------------------------------------------------------
+# Error messages
+
+
+def _model_at(loc: tuple) -> type[BaseModel] | None:
+    model: Any = SimulationConfig
+    for part in loc:
+        field = model.model_fields.get(part) if isinstance(part, str) else None
+        if field is None or not (isinstance(field.annotation, type)
+                                 and issubclass(field.annotation, BaseModel)):
+            return None
+        model = field.annotation
+    return model
+
+
+def _num(v: Any) -> str:
+    """A bound, compactly (10000, 0.5)."""
+    return f"{v:g}" if isinstance(v, (int, float)) and not isinstance(v, bool) else repr(v)
+
+
+def _got(v: Any) -> str:
+    """The offending input as the user would recognise it (3.0 stays 3.0, 'a' quoted)."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, dict):
+        return "a table"
+    return repr(v)
+
+
+def _range_text(loc: tuple) -> str | None:
+    """'≥ 2', 'in (0, 10]' ... from the field's declared bounds."""
+    model = _model_at(loc[:-1])
+    field = model.model_fields.get(loc[-1]) if model is not None else None
+    if field is None:
+        return None
+    lo = hi = None
+    for m in field.metadata:
+        for attr, sym in (("ge", "["), ("gt", "(")):
+            if getattr(m, attr, None) is not None:
+                lo = (sym, getattr(m, attr))
+        for attr, sym in (("le", "]"), ("lt", ")")):
+            if getattr(m, attr, None) is not None:
+                hi = (sym, getattr(m, attr))
+    if lo and hi:
+        return f"in {lo[0]}{_num(lo[1])}, {_num(hi[1])}{hi[0]}"
+    if lo:
+        return f"{'≥' if lo[0] == '[' else '>'} {_num(lo[1])}"
+    if hi:
+        return f"{'≤' if hi[0] == ']' else '<'} {_num(hi[1])}"
+    return None
+
+
+_TYPE_NAMES = {
+    "int_type": "an integer",
+    "float_type": "a number",
+    "bool_type": "true or false",
+    "string_type": "a string",
+    "model_type": "a table",
+    "dict_type": "a table",
+}
+
+
+def _describe(err: dict) -> str:
+    loc = tuple(err["loc"])
+    kind, got = err["type"], err.get("input")
+    name = ".".join(str(p) for p in loc)
+    if kind == "value_error":
+        msg = str(err.get("ctx", {}).get("error", err["msg"]))
+        # Our own validators already name their field ("section.key: ...").
+        return msg if not name or msg.startswith(name.split(".")[0]) else f"{name}: {msg}"
+    if kind == "extra_forbidden":
+        parent = _model_at(loc[:-1])
+        allowed = ", ".join(parent.model_fields) if parent else "?"
+        what = "unknown section" if isinstance(got, dict) else "unknown key"
+        return f"{name}: {what} (allowed: {allowed})"
+    if kind in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):
+        rng = _range_text(loc) or err["msg"].lower()
+        return f"{name}: must be {rng} (got {_got(got)})"
+    if kind == "finite_number":
+        return f"{name}: must be a finite number (got {_got(got)})"
+    if kind == "literal_error":
+        return f"{name}: must be one of {err['ctx']['expected']} (got {_got(got)})"
+    if kind in _TYPE_NAMES:
+        rng = _range_text(loc) if kind in ("int_type", "float_type") else None
+        extra = f" {rng}" if rng else ""
+        return f"{name}: must be {_TYPE_NAMES[kind]}{extra} (got {_got(got)})"
+    return f"{name}: {err['msg']} (got {_got(got)})"
+
+
+def _format_validation_error(exc: ValidationError) -> str:
+    errors = exc.errors(include_url=False)
+    msg = _describe(errors[0])
+    if len(errors) > 1:
+        msg += f" (and {len(errors) - 1} more)"
+    return " ".join(msg.splitlines())
+
+
+# ----------------------------------------------------------------------------
+# Writing
+
+
+def config_to_dict(cfg: SimulationConfig) -> dict[str, Any]:
+    """The resolved configuration as plain data, None values omitted."""
+    return cfg.model_dump(exclude_none=True)
+
+
+def config_to_toml(cfg: SimulationConfig) -> str:
+    """TOML text that loads back to an equal configuration."""
+    return tomli_w.dumps(config_to_dict(cfg))
+

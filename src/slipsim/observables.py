@@ -1,0 +1,68 @@
+"""What slipsim measures: names, shapes and units of every recorded quantity.
+
+One place for the vocabulary shared by the engine (which computes these), the
+writers (which store them) and the readers (which label them).  Definitions
+follow MODEL.md §5 / thesis §5.4.4.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Quantity:
+    name: str
+    unit: str
+    vector: bool
+    description: str
+
+
+def _q(name, unit, vector, description):
+    return name, Quantity(name, unit, vector, description)
+
+
+#: Whole-slider time series, recorded every ``output.series_every`` steps.
+SERIES = dict(
+    [
+        _q("piston_position", "m", False, "x of the piston wall x_w(t)"),
+        _q("piston_force", "N", True, "force of the piston spring on the slider"),
+        _q("base_force", "N", True, "sum of the base contact (junction) forces on the slider"),
+        _q("total_force", "N", True, "sum of all forces on the slider (internal forces cancel)"),
+        _q("com_position", "m", True, "centre-of-mass position"),
+        _q("com_velocity", "m/s", True, "centre-of-mass velocity"),
+        _q("com_acceleration", "m/s^2", True, "centre-of-mass acceleration, total_force / M"),
+        _q("contacts", "1", False, "number of slider-base junctions"),
+        _q("energy_kinetic", "J", False, "kinetic energy of the slider"),
+        _q("energy_springs", "J", False, "elastic energy of the internal NN/NNN springs"),
+        _q("energy_contacts", "J", False, "elastic energy of the junction springs"),
+        _q("energy_piston", "J", False, "elastic energy of the piston spring"),
+        _q("energy_gravity", "J", False, "potential energy m0 g' z summed (z = 0 at the base plane)"),
+        _q("work_piston", "J", False, "cumulative work done by the moving piston wall"),
+        _q("energy_dissipated", "J", False,
+           "cumulative energy removed by damping (and by junctions breaking under tension)"),
+    ]
+)
+
+#: Bottom-layer fields, recorded every ``output.field_every`` steps, shaped (ny, nx) [+ (3,)].
+FIELDS = dict(
+    [
+        _q("speed", "m/s", False, "|v| of each bottom particle (the thesis's velocity field)"),
+        _q("velocity", "m/s", True, "velocity of each bottom particle"),
+        _q("shear_force", "N", False, "x-component of the base contact force on the particle"),
+        _q("normal_force", "N", False, "z-component of the base contact force on the particle"),
+        _q("height", "m", False, "z of the particle"),
+        _q("contacts", "1", False, "number of base junctions of the particle"),
+        _q("dissipation", "J", False,
+           "energy dissipated since the previous frame, sum_j 1/2 eta |v_i - v_j|^2 dt "
+           "(contact terms whole)"),
+        _q("displacement", "m", True, "displacement since the previous frame"),
+    ]
+)
+
+#: Per-particle snapshots, recorded every ``output.snapshot_every`` steps.
+SNAPSHOT = dict(
+    [
+        _q("position", "m", True, "slider particle positions"),
+        _q("velocity", "m/s", True, "slider particle velocities"),
+    ]
+)
