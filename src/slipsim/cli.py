@@ -96,9 +96,10 @@ def _add_run_arguments(p: argparse.ArgumentParser) -> None:
 def _cmd_run(args: argparse.Namespace) -> int:
     from slipsim.io.progress import Progress
     from slipsim.model.derived import calibration_warnings, derive
-    from slipsim.runner import run
+    from slipsim.runner import check_directory, run
 
     cfg = config_from_args(args)
+    check_directory(args.out, args.force)
     d = derive(cfg)
     for line in calibration_warnings(cfg, d):
         print(f"warning: {line}", file=sys.stderr)

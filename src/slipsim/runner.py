@@ -33,13 +33,19 @@ class RunSummary:
     threads: int
 
 
-def prepare_directory(out: Path, force: bool) -> None:
+def check_directory(out: Path, force: bool) -> None:
+    """Refuse an output path that is a file, or a non-empty directory without ``force``."""
+    out = Path(out)
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out: {out} exists and is not a directory")
-    if out.exists() and any(out.iterdir()):
-        if not force:
-            raise ConfigError(f"--out: {out} already exists and is not empty "
-                              "(use --force to overwrite its run)")
+    if out.exists() and any(out.iterdir()) and not force:
+        raise ConfigError(f"--out: {out} already exists and is not empty "
+                          "(use --force to overwrite its run)")
+
+
+def prepare_directory(out: Path, force: bool) -> None:
+    check_directory(out, force)
+    if out.exists():
         for name in RUN_OUTPUTS:
             target = out / name
             if target.is_dir():
@@ -59,6 +65,7 @@ def run(config, out, *, force: bool = False, progress=None, reporters=()) -> Run
     from .model.parameters import config_to_dict, config_to_toml
 
     out = Path(out)
+    check_directory(out, force)
     sim = Simulation(config)       # validates threads etc. before anything is written
     prepare_directory(out, force)
     o = config.output

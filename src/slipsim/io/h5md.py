@@ -432,11 +432,10 @@ class H5MDWriter:
         if self._closed:
             return
         self._closed = True
-        f, self._file = self._file, None
+        f = self._file
         if f is None:
             return
         try:
-            self._file = f
             self.flush()
         finally:
             self._file = None

@@ -15,7 +15,7 @@ import h5py
 import numpy as np
 import xarray as xr
 
-from slipsim.io.h5md import RUN_FILE, STEP_FILL
+from slipsim.io.h5md import RUN_FILE
 from slipsim.observables import FIELDS, SERIES, SNAPSHOT
 
 __all__ = ["RunData", "open_run"]
@@ -83,7 +83,7 @@ def _text(ds) -> str:
 
 
 def _committed(step: np.ndarray) -> int:
-    """Rows before the first uncommitted one (fill value) or the first non-increasing step."""
+    """Rows before the first uncommitted one (step fill value -1) or non-increasing step."""
     bad = step < 0
     if step.size > 1:
         bad[1:] |= np.diff(step) <= 0
@@ -91,7 +91,7 @@ def _committed(step: np.ndarray) -> int:
     return int(hits[0]) if hits.size else int(step.size)
 
 
-def _read_schedule(parent, names, quantities):
+def _read_schedule(parent, names):
     """Read a set of elements sharing one schedule; returns step, time, {name: (value, unit)}."""
     groups = [(n, parent[n]) for n in names if n in parent and isinstance(parent[n], h5py.Group)
               and "value" in parent[n]]
@@ -139,7 +139,7 @@ def _ordered(group, known):
 def _series(f) -> xr.Dataset:
     obs = f.get("observables")
     names = _ordered(obs, SERIES)
-    step, time, vals = _read_schedule(obs, names, SERIES) if names else (np.zeros(0, np.int64), np.zeros(0), {})
+    step, time, vals = _read_schedule(obs, names) if names else (np.zeros(0, np.int64), np.zeros(0), {})
     data_vars = {}
     for name, (v, unit) in vals.items():
         dims = ("time", "component") if v.ndim == 2 else ("time",)
@@ -153,7 +153,7 @@ def _series(f) -> xr.Dataset:
 def _fields(f, nx, ny, l0) -> xr.Dataset:
     bottom = f.get("observables/bottom")
     names = _ordered(bottom, FIELDS)
-    step, time, vals = _read_schedule(bottom, names, FIELDS) if names else (np.zeros(0, np.int64), np.zeros(0), {})
+    step, time, vals = _read_schedule(bottom, names) if names else (np.zeros(0, np.int64), np.zeros(0), {})
     data_vars = {}
     for name, (v, unit) in vals.items():
         dims = ("time", "y", "x", "component") if v.ndim == 4 else ("time", "y", "x")
@@ -177,7 +177,7 @@ def _fields(f, nx, ny, l0) -> xr.Dataset:
 def _snapshots(f, nx, ny, nz) -> xr.Dataset:
     slider = f.get("particles/slider")
     names = _ordered(slider, SNAPSHOT)
-    step, time, vals = _read_schedule(slider, names, SNAPSHOT) if names else (np.zeros(0, np.int64), np.zeros(0), {})
+    step, time, vals = _read_schedule(slider, names) if names else (np.zeros(0, np.int64), np.zeros(0), {})
     data_vars = {
         name: (("time", "particle", "component"), v, {"unit": unit, "description": _description(name, SNAPSHOT)})
         for name, (v, unit) in vals.items()

@@ -1,0 +1,137 @@
+"""`slipsim run`: outputs, overwrite policy, failures and interruptions (as a user sees them)."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+import tomllib
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+import slipsim
+from slipsim.cli import main
+from slipsim.model.parameters import load_config
+
+SRC = Path(slipsim.__file__).resolve().parents[1]
+QUICK = ["--set", "slider.nx=5", "--set", "slider.ny=4", "--set", "slider.nz=3",
+         "--set", "run.steps=300", "--set", "run.settle_time=0", "--set", "output.series_every=10",
+         "--set", "output.field_every=50", "--set", "output.snapshot_every=100"]
+
+
+def slipsim_process(*args, **kw):
+    env = dict(os.environ, PYTHONPATH=str(SRC) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    return subprocess.Popen([sys.executable, "-m", "slipsim", *args], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
+
+
+def test_run_writes_h5md_with_config_version_seed_and_every_schedule_bounds(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["run", "thesis", "--out", str(out), "--quiet", "--set", "seed=5", *QUICK]) == 0
+    run = slipsim.open_run(out)
+    assert run.seed == 5 and run.version == slipsim.__version__
+    assert run.series.step.values[0] == 0 and run.series.step.values[-1] == 300
+    assert run.fields.step.values.tolist() == [0, 50, 100, 150, 200, 250, 300]
+    assert run.snapshots.step.values.tolist() == [0, 100, 200, 300]
+    assert run.fields.speed.shape == (7, 4, 5)
+    assert run.snapshots.position.shape == (4, 60, 3)
+    # the stored configuration is the resolved one and reloads to the same config
+    stored = load_config(out / "config.toml")
+    assert stored == load_config("thesis", [q for q in QUICK if q != "--set"] + ["seed=5"])
+    assert tomllib.loads((out / "config.toml").read_text())["seed"] == 5
+    with h5py.File(out / "run.h5", "r") as f:
+        assert list(f["h5md"].attrs["version"]) == [1, 1]
+        assert f["observables/com_velocity/value"].attrs["unit"] in ("m/s", b"m/s")
+    assert "done: 300 steps" in capsys.readouterr().out
+
+
+def test_existing_output_is_never_overwritten_without_force(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["run", "thesis", "--out", str(out), "--quiet", *QUICK]) == 0
+    before = (out / "run.h5").read_bytes()
+    capsys.readouterr()
+    assert main(["run", "thesis", "--out", str(out), "--quiet", *QUICK]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "--force" in err and "Traceback" not in err
+    assert (out / "run.h5").read_bytes() == before
+    assert main(["run", "thesis", "--out", str(out), "--quiet", "--force", *QUICK,
+                 "--set", "seed=9"]) == 0
+    assert slipsim.open_run(out).seed == 9
+
+
+def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path):
+    out = tmp_path / "never"
+    p = slipsim_process("run", "thesis", "--out", str(out), "--set", "slider.nx=1")
+    stdout, stderr = p.communicate(timeout=120)
+    assert p.returncode == 2
+    assert stderr.strip().count("\n") == 0 and "slider.nx" in stderr and "Traceback" not in stderr
+    assert not out.exists()
+
+
+def test_blow_up_exits_3_naming_quantity_particle_step_and_time_and_keeps_data(tmp_path):
+    out = tmp_path / "boom"
+    d = slipsim.derive(load_config("thesis"))
+    p = slipsim_process("run", "thesis", "--out", str(out), "--quiet",
+                        "--set", f"integrator.dt={2.5 / d.omega_max!r}",
+                        "--set", "integrator.allow_unstable=true", "--set", "damping.q=0",
+                        "--set", "run.steps=5000", "--set", "output.series_every=1")
+    _, stderr = p.communicate(timeout=300)
+    assert p.returncode == 3, stderr
+    line = stderr.strip().splitlines()[-1]
+    assert line.startswith("slipsim: error: simulation blew up at step ")
+    assert "particle" in line and "t = " in line and "Traceback" not in stderr
+    assert ("not finite" in line or "left the domain" in line or "compressed" in line)
+    step = int(line.split("at step ")[1].split()[0])
+    assert step < 5000
+    run = slipsim.open_run(out)          # the data so far stays readable
+    steps = run.series.step.values
+    assert len(steps) > 0 and steps.max() < step
+    assert np.all(np.isfinite(run.series.energy_kinetic.values))
+
+
+def wait_for_frames(out: Path, timeout: float = 120.0) -> None:
+    start = time.monotonic()
+    while time.monotonic() - start < timeout:
+        try:
+            if slipsim.open_run(out).series.sizes.get("time", 0) > 0:
+                return
+        except Exception:  # noqa: BLE001 - not created yet
+            pass
+        time.sleep(0.5)
+    raise AssertionError("the run never flushed a frame")
+
+
+LONG = ["--set", "run.time=100", "--set", "output.series_every=10"]
+
+
+def test_kill_9_during_a_run_leaves_a_readable_file(tmp_path):
+    out = tmp_path / "killed"
+    p = slipsim_process("run", "thesis", "--out", str(out), *LONG)
+    try:
+        wait_for_frames(out)
+        time.sleep(2.5)                    # past another flush
+    finally:
+        p.send_signal(signal.SIGKILL)
+        p.communicate(timeout=30)
+    run = slipsim.open_run(out)
+    steps = run.series.step.values
+    assert len(steps) > 1 and np.all(np.diff(steps) == 10)
+    assert run.series.energy_kinetic.shape[0] == len(steps)
+
+
+def test_ctrl_c_stops_cleanly_with_the_last_state_saved(tmp_path):
+    out = tmp_path / "interrupted"
+    p = slipsim_process("run", "thesis", "--out", str(out), *LONG)
+    wait_for_frames(out)
+    p.send_signal(signal.SIGINT)
+    _, stderr = p.communicate(timeout=60)
+    assert p.returncode == 130
+    assert "interrupted at step" in stderr and "Traceback" not in stderr
+    run = slipsim.open_run(out)
+    last = run.series.step.values[-1]
+    # the last state is recorded by every schedule, although fields and snapshots are rarer
+    assert run.fields.step.values[-1] == last and run.snapshots.step.values[-1] == last
