@@ -1,0 +1,112 @@
+"""Junction rules (thesis §4.5, §5.4.3): forming, compression-only, adhesion, critical force."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from conftest import Recorder, make_config
+from slipsim.engine.kernels import StepParams, _junctions
+from slipsim.engine.simulation import Simulation
+from slipsim.interactions.contacts import ERR_OVERCOMPRESSED
+from slipsim.model.base import CellGrid
+
+L0, KB = 1.0e-3, 5.0e5
+
+
+def params(adhesion=1.0, f_critical=np.inf, irreversible=False, grid=None):
+    return StepParams(
+        dt=1e-6, m0=1e-3, g=0.0, x_w0=0.0, vw=0.0, settle_time=0.0, kw=0.0, piston_on=False,
+        l0=L0, kb=KB, eta_b=0.0, reach=adhesion * L0, f_critical=f_critical,
+        irreversible=irreversible, base_on=True, grid_x=float(grid.origin[0]),
+        grid_y=float(grid.origin[1]), grid_cell=grid.cell, grid_nx=grid.ncx, grid_ny=grid.ncy,
+        x_lo=-1.0, x_hi=1.0, y_lo=-1.0, y_hi=1.0, z_lo=-1.0, z_hi=1.0)
+
+
+class OneJunction:
+    """A bottom particle above a single base particle at the origin."""
+
+    def __init__(self, **kw):
+        self.base = np.zeros((1, 3))
+        self.grid = CellGrid(self.base, L0)
+        self.prm = params(grid=self.grid, **kw)
+        self.jl = np.full(8, -1, dtype=np.int64)
+        self.broken = np.full(4, -1, dtype=np.int64)
+        self.n_broken = 0
+
+    def at(self, height):
+        fx, fy, fz, n, loss, self.n_broken, err = _junctions(
+            0.0, 0.0, height, self.prm, self.base, self.grid.start, self.grid.items, self.jl,
+            self.broken, self.n_broken)
+        return fz, n, loss, err
+
+
+def test_junction_forms_within_l0_and_pushes_with_kb_times_compression():
+    j = OneJunction()
+    assert j.at(1.05 * L0)[1] == 0
+    fz, n, loss, err = j.at(0.9 * L0)
+    assert n == 1 and err == 0 and loss == 0
+    assert fz == pytest.approx(KB * 0.1 * L0, rel=1e-12)     # upward, away from the base
+
+
+def test_without_adhesion_a_junction_never_pulls_and_leaves_without_loss():
+    j = OneJunction()
+    j.at(0.99 * L0)
+    fz, n, loss, _ = j.at(1.01 * L0)
+    assert (fz, n, loss) == (0.0, 0, 0.0)
+
+
+def test_adhesive_junction_pulls_until_a_times_l0_then_releases_its_energy():
+    j = OneJunction(adhesion=1.5)
+    j.at(0.95 * L0)
+    fz, n, loss, _ = j.at(1.2 * L0)
+    assert n == 1 and fz == pytest.approx(-KB * 0.2 * L0, rel=1e-12)   # pulls down
+    fz, n, loss, _ = j.at(1.6 * L0)
+    assert n == 0 and fz == 0.0
+    assert loss == pytest.approx(0.5 * KB * (0.6 * L0) ** 2, rel=1e-12)
+    # it may form again once within l0
+    assert j.at(0.99 * L0)[1] == 1
+
+
+def test_an_adhesive_junction_is_not_formed_by_mere_proximity_in_tension():
+    # within reach A·l0 but never closer than l0: no junction
+    j = OneJunction(adhesion=1.5)
+    assert j.at(1.2 * L0)[1] == 0
+
+
+def test_critical_force_breaks_a_junction_and_irreversible_keeps_it_broken():
+    fc = KB * 0.1 * L0
+    j = OneJunction(adhesion=2.0, f_critical=fc, irreversible=True)
+    j.at(0.95 * L0)
+    assert j.at(1.05 * L0)[1] == 1               # tension kb·0.05 l0 < Fc
+    fz, n, loss, _ = j.at(1.15 * L0)             # tension kb·0.15 l0 > Fc
+    assert n == 0 and loss == pytest.approx(0.5 * KB * (0.15 * L0) ** 2, rel=1e-12)
+    assert j.n_broken == 1 and j.broken[0] == 0
+    assert j.at(0.9 * L0)[1] == 0                # irreversibly zero
+
+
+def test_critical_force_without_irreversible_lets_the_junction_form_again():
+    j = OneJunction(adhesion=2.0, f_critical=KB * 0.1 * L0)
+    j.at(0.95 * L0)
+    assert j.at(1.15 * L0)[1] == 0
+    assert j.at(0.9 * L0)[1] == 1
+
+
+def test_a_junction_driven_into_the_base_is_reported():
+    j = OneJunction()
+    assert j.at(0.4 * L0)[3] == ERR_OVERCOMPRESSED
+
+
+def test_energy_budget_closes_with_adhesive_junctions_breaking():
+    sim = Simulation(make_config("slider.nx=6", "slider.ny=5", "slider.nz=3",
+                                 "contact.adhesion=1.05", "contact.critical_force=200",
+                                 "contact.irreversible=true", "load.gravity=5e4",
+                                 "damping.q=0.2", "base.roughness=0.08",
+                                 "piston.velocity=0.5", "run.time=0.02"))
+    rec = Recorder(every=20)
+    sim.run(reporters=[rec])
+    mech = sum(rec.column(k) for k in ("energy_kinetic", "energy_springs", "energy_contacts",
+                                        "energy_piston", "energy_gravity"))
+    budget = mech - mech[0] - (rec.column("work_piston") - rec.column("energy_dissipated"))
+    assert sim.system.n_broken.sum() > 0          # some junctions broke for good
+    # the same bound as the damped budget without adhesion (tests/physics)
+    assert np.abs(budget).max() < 5e-3 * rec.column("energy_dissipated")[-1]
