@@ -25,3 +25,11 @@ parallel_kernel = functools.partial(numba.njit, parallel=True, **_OPTIONS)
 law = functools.partial(numba.njit, inline="always", **_OPTIONS)
 
 prange = numba.prange
+
+
+def available_threads() -> int:
+    return numba.config.NUMBA_NUM_THREADS
+
+
+def set_threads(n: int) -> None:
+    numba.set_num_threads(n)

@@ -115,11 +115,29 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+# ----------------------------------------------------------------------------
+# bench
+
+
+def _add_bench_arguments(p: argparse.ArgumentParser) -> None:
+    from slipsim.bench import add_arguments
+
+    add_arguments(p)
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from slipsim.bench import run as run_bench
+
+    return run_bench(args)
+
+
 #: Subcommand table: name -> (help, add_arguments, run).
 COMMANDS: dict[str, Command] = {
     "info": Command("print the derived parameters and calibration warnings",
                     _add_info_arguments, _cmd_info),
     "run": Command("run a simulation into an output directory", _add_run_arguments, _cmd_run),
+    "bench": Command("measure throughput, compile time, memory and output cost (optionally vs LAMMPS)",
+                     _add_bench_arguments, _cmd_bench),
 }
 
 

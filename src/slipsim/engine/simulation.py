@@ -18,9 +18,9 @@ import time as _time
 from functools import cached_property
 from typing import Callable, Iterable
 
-import numba
 import numpy as np
 
+from .._jit import available_threads, set_threads
 from ..errors import ConfigError, SimulationBlowUp
 from ..interactions import gravity, piston
 from ..interactions.contacts import (
@@ -152,7 +152,7 @@ class Simulation:
 
     # -- set-up ------------------------------------------------------------------------
     def _choose_threads(self, threads: int | None) -> int:
-        available = numba.config.NUMBA_NUM_THREADS
+        available = available_threads()
         if threads is not None and threads > available:
             raise ConfigError(f"integrator.threads: must be ≤ {available} on this machine "
                               f"(got {threads})")
@@ -173,7 +173,7 @@ class Simulation:
     # -- the loop ------------------------------------------------------------------------
     def _advance_kernel(self, step0: int, n: int) -> int:
         s = self.system
-        numba.set_num_threads(self.threads)
+        set_threads(self.threads)
         return advance(s.pos, s.vel, step0, n, *s.kernel_args())
 
     def advance(self, n: int) -> None:
