@@ -412,7 +412,8 @@ def run(args: argparse.Namespace) -> int:
                    f"(bash {peer / 'setup.sh'} installs it; PEER_VENV names another)")
             peer = None
         if peer is None:
-            print(f"slipsim bench: {why}; skipping the LAMMPS comparison", file=sys.stderr)
+            if not text:
+                print(f"slipsim bench: {why}; skipping the LAMMPS comparison", file=sys.stderr)
             result["lammps"] = {"skipped": why}
         else:
             python = peer_python()
@@ -421,6 +422,8 @@ def run(args: argparse.Namespace) -> int:
 
     say(f"slipsim {__version__} bench on {machine['cpu']}, {machine['cores']} cores "
         f"(numba {machine['numba']}, {available} threads; numpy {machine['numpy']})")
+    if peer is None and args.vs_lammps is not None:
+        say(f"vs LAMMPS: skipped: {result['lammps']['skipped']}")
     say(f"cases: thesis preset, damped, load.compression={COMPRESSION}, piston from step 0; "
         f"throughput = median of {REPEATS} runs of ~{seconds:g} s inside Simulation.advance")
 
@@ -526,17 +529,12 @@ def run(args: argparse.Namespace) -> int:
 
     result["threads_scaling"] = scaling
     if text:
-        say("")
-        sched = "/".join(str(v) for v in rows[0]["output_schedule"].values())
-        say("Mpart-steps/s: slider particles x steps / seconds inside Simulation.advance")
-        say("state B/p: bytes of the System's arrays (state + static) per slider particle")
-        say("peak RSS B/p: the process's peak RSS so far per slider particle")
-        say(f"output %: H5MD output time / run time, default schedule (series/fields/snapshots "
-            f"every {sched} steps, plus step 0 and the final step), run of ~{seconds:g} s")
         if scaling:
+            say("")
             say(f"2 threads / 1 thread at {scaling['case']}: {scaling['ratio']:.2f} "
                 f"({_m(scaling['pss_2'])} vs {_m(scaling['pss_1'])} Mpart-steps/s)")
-        elif threads is None and available < 2:
+        elif threads is None and available < 2 and THREADS_CASE in map(tuple, cases):
+            say("")
             say(f"2 threads / 1 thread: not measured (numba has {available} thread)")
         lam = result.get("lammps")
         if lam and lam.get("results"):
@@ -559,7 +557,15 @@ def run(args: argparse.Namespace) -> int:
                     if "error" in v:
                         say(f"lammps {res['case']} {k} failed: {v['error']}")
         elif lam and "results" in lam:
+            say("")
             say("vs LAMMPS: no case small enough (use --lammps-all)")
+        say("")
+        sched = "/".join(str(v) for v in rows[0]["output_schedule"].values())
+        say("Mpart-steps/s: slider particles x steps / seconds inside Simulation.advance")
+        say("state B/p: bytes of the System's arrays (state + static) per slider particle")
+        say("peak RSS B/p: the process's peak RSS so far per slider particle")
+        say(f"output %: H5MD output time / run time, default schedule (series/fields/snapshots "
+            f"every {sched} steps, plus step 0 and the final step), run of ~{seconds:g} s")
     else:
         print(json.dumps(result, indent=2), file=out, flush=True)
     return 0

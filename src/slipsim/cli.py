@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from typing import Callable, NamedTuple, Sequence
 
@@ -174,6 +175,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     try:
         return int(args._run(args) or 0)
+    except BrokenPipeError:  # e.g. `slipsim info --json | head`
+        sys.stdout = open(os.devnull, "w")
+        return 0
     except SlipsimError as exc:
         if args.debug:
             raise

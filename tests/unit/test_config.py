@@ -230,13 +230,17 @@ def test_unstable_dt_is_refused_naming_the_limit():
 
 
 def test_undamped_stability_limit_is_two_over_omega_max():
-    d = derive(load_config(None, ["damping.q=0", "damping.q_contact=0"]))
+    d = derive(load_config(None, ["damping.q=0", "damping.q_contact=0", "base.enabled=false"]))
     assert d.dt_stable == pytest.approx(2 / d.omega_max, rel=1e-12)
+    # junctions stiffen the bottom layer (up to ~4 kb per particle)
+    with_base = derive(load_config(None, ["damping.q=0", "damping.q_contact=0"]))
+    assert with_base.dt_stable == pytest.approx(
+        2 / math.sqrt(d.omega_max**2 + 4 * d.kb / d.m0), rel=1e-12)
 
 
 def test_damping_lowers_the_stability_limit():
     # (ω dt)² + 2 γ dt = 4 at the limit
-    d = derive(load_config(None, ["damping.q=0.2"]))
+    d = derive(load_config(None, ["damping.q=0.2", "base.enabled=false"]))
     assert d.dt_stable < 2 / d.omega_max
     x = d.dt_stable
     assert (d.omega_max * x) ** 2 + 2 * d.gamma_max * x == pytest.approx(4.0, rel=1e-12)

@@ -14,6 +14,9 @@ quantity, particle, step and time; reporters are closed by the caller.
 """
 from __future__ import annotations
 
+import contextlib
+import signal
+import threading
 import time as _time
 from functools import cached_property
 from typing import Callable, Iterable
@@ -47,6 +50,20 @@ SERIAL_BELOW = 2000
 CHUNK_SECONDS = 0.25
 
 
+@contextlib.contextmanager
+def _interrupt_between_chunks():
+    """Turn SIGINT into a flag checked between chunks (main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield lambda: False
+        return
+    hits = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: hits.append(signum))
+    try:
+        yield lambda: bool(hits)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 class Frame:
     """The observed system at ``step`` (see :class:`slipsim.io.reporters.Frame`).
 
@@ -61,6 +78,9 @@ class Frame:
         s, b = sim.system, step % 2
         self._pos = s.lattice(s.pos, b)                                         # x(t)
         self._vel = 0.5 * (s.lattice(s.vel, b) + s.lattice(s.vel, 1 - b))      # v(t)
+        # the junction damping was applied with v(t − dt/2): report the force as applied
+        half = s.lattice(s.vel, b)[:, 0].reshape(3, -1)
+        self._contact = s.contact_force - s.contact_damping * half              # (3, nb)
 
     def positions(self) -> np.ndarray:
         return self._pos.reshape(3, -1).T.copy()
@@ -75,8 +95,7 @@ class Frame:
         xw = float(piston.wall_position(self.time, s.params.x_w0, s.params.vw,
                                         s.params.settle_time))
         piston_force = np.array([s.acc[ACC_PISTON_FX], 0.0, 0.0])
-        v_bottom = self._vel[:, 0].reshape(3, -1)
-        base_force = (s.contact_force - s.contact_damping * v_bottom).sum(axis=1)
+        base_force = self._contact.sum(axis=1)
         total = piston_force + base_force + np.array([0.0, 0.0, -d.mass_total * d.g])
         face_x = pos[0, :, :, 0]
         return {
@@ -106,7 +125,7 @@ class Frame:
         nx, ny, _ = s.shape
         bottom = self._pos[:, 0]
         v = np.moveaxis(self._vel[:, 0], 0, -1)
-        force = (s.contact_force - s.contact_damping * self._vel[:, 0].reshape(3, -1))
+        force = self._contact
         fields = {
             "speed": np.sqrt((v * v).sum(axis=-1)),
             "velocity": v,
@@ -117,9 +136,6 @@ class Frame:
             "dissipation": s.dissipation.reshape(ny, nx).copy(),
             "displacement": np.moveaxis(bottom - sim._last_field_bottom, 0, -1),
         }
-        # "since the previous frame": the next field frame starts from here
-        s.dissipation[...] = 0.0
-        sim._last_field_bottom = bottom.copy()
         return fields
 
     def fields(self) -> dict:
@@ -185,9 +201,16 @@ class Simulation:
 
     def run(self, steps: int | None = None, reporters: Iterable = (),
             progress: Callable | None = None) -> None:
-        """Run until step ``steps`` (default: the configured total) has been reported."""
+        """Run until step ``steps`` (default: the configured total) has been reported.
+
+        Ctrl-C (SIGINT) is honoured between compiled chunks, never inside one, so the
+        state is always consistent when KeyboardInterrupt propagates.
+        """
+        with _interrupt_between_chunks() as interrupted:
+            self._run(steps, list(reporters), progress, interrupted)
+
+    def _run(self, steps, reporters, progress, interrupted) -> None:
         final = self.derived.steps if steps is None else steps
-        reporters = list(reporters)
         particles = self.derived.n_slider
         rate = None   # steps per second, measured
         t_start = _time.perf_counter()
@@ -201,6 +224,8 @@ class Simulation:
                     n = min(n, max(1, int(rate * CHUNK_SECONDS)))
                 else:
                     n = min(n, 10)
+                if interrupted():
+                    raise KeyboardInterrupt
                 t0 = _time.perf_counter()
                 self.advance(n)
                 elapsed = _time.perf_counter() - t0
@@ -219,15 +244,28 @@ class Simulation:
             for r in reporters:
                 if is_final or r.next_step(target) == target:
                     r.report(frame, final=is_final)
+            self._end_field_interval(target, is_final)
             self._next_observed = target + 1
             if is_final:
                 return
 
+    def _end_field_interval(self, step: int, final: bool) -> None:
+        """Fields' "since the previous frame" counts from the field schedule's frames.
+
+        Tied to ``output.field_every`` rather than to who reads the fields, so that an
+        extra reporter never changes what the writer records.
+        """
+        every = self.config.output.field_every
+        if final or (every > 0 and step % every == 0):
+            self.system.dissipation[...] = 0.0
+            self._last_field_bottom = self.system.lattice(self.system.pos, step % 2)[:, 0].copy()
+
     def observe_last(self, reporters: Iterable) -> int | None:
         """Report the last complete state as the final frame (after Ctrl-C); returns its step."""
         last = self.step - 1
-        if last < self._next_observed:
+        if last < 0:
             return None
+        # writers skip a step a schedule has already recorded, so this completes the others
         frame = Frame(self, last)
         for r in reporters:
             r.report(frame, final=True)

@@ -108,7 +108,9 @@ def derive(cfg: "SimulationConfig") -> Derived:
                  + (4.0 * eta_contact if cfg.base.enabled else 0.0)) / m0
     # Leapfrog with the damping force from v(t − dt/2) is stable for a mode (ω, γ) when
     # (ω dt)² + 2 γ dt < 4 (|eigenvalues| ≤ 1); with γ = 0 this is dt < 2/ω.
-    dt_stable = (math.sqrt(gamma_max**2 + 4.0 * omega_max**2) - gamma_max) / omega_max**2
+    # Junctions stiffen the bottom layer: up to ~4 springs kb on a particle (conservative).
+    omega_stable = math.sqrt(omega_max**2 + (4.0 * kb / m0 if cfg.base.enabled else 0.0))
+    dt_stable = (math.sqrt(gamma_max**2 + 4.0 * omega_stable**2) - gamma_max) / omega_stable**2
 
     nx, ny, nz = s.nx, s.ny, s.nz
     # Load: eqs. 6.4-6.5 with Nz (the layers pressing on a bottom junction), not eq. 6.17's Nx.
