@@ -326,9 +326,9 @@ def run_lammps(peer: Path, python: Path, case, flags, seconds: float) -> dict:
 
 
 def machine_info() -> dict:
-    from slipsim import _jit  # noqa: F401 -- sets Numba's cache directory before numba loads
-    import numba
     import numpy as np
+
+    from slipsim._jit import available_threads, numba  # numba only through _jit (cache dir)
 
     cpu = None
     try:
@@ -344,7 +344,7 @@ def machine_info() -> dict:
         usable = os.cpu_count()
     return {"cpu": cpu or platform.processor() or platform.machine(),
             "cores": os.cpu_count(), "cores_usable": usable,
-            "numba_threads": numba.config.NUMBA_NUM_THREADS,
+            "numba_threads": available_threads(),
             "numba": numba.__version__, "numpy": np.__version__,
             "python": platform.python_version(), "platform": platform.platform(),
             "slipsim": __version__}
@@ -389,10 +389,9 @@ def run(args: argparse.Namespace) -> int:
     threads = args.threads
     configs = [case_config(c, threads) for c in cases]   # every case validated before any run
 
-    from slipsim import _jit  # noqa: F401 -- sets Numba's cache directory before numba loads
-    import numba
+    from slipsim._jit import available_threads  # numba only through _jit (cache dir)
 
-    available = numba.config.NUMBA_NUM_THREADS
+    available = available_threads()
     if threads is not None and not 1 <= threads <= available:
         raise ConfigError(f"--threads: must be between 1 and {available} on this machine "
                           f"(got {threads})")
@@ -463,7 +462,7 @@ def run(args: argparse.Namespace) -> int:
     table = _Table([("case", 12, "<"), ("particles", 10, ">"), ("threads", 7, ">"),
                     ("Mpart-steps/s", 13, ">"), ("runs min-max", 12, ">"),
                     ("build s", 7, ">"), ("state B/p", 9, ">"), ("peak RSS B/p", 12, ">"),
-                    ("output %", 8, ">")], out)
+                    ("output %", 8, ">"), ("of steps", 8, ">")], out)
     if text:
         table.header()
 
@@ -510,7 +509,7 @@ def run(args: argparse.Namespace) -> int:
                        _m(main.median), f"{_m(min(main.runs))}-{_m(max(main.runs))}",
                        f"{main.build_s:.3g}", f"{row['state_bytes_per_particle']:.0f}",
                        _fmt_int(row["peak_rss_bytes_per_particle"]),
-                       f"{100 * row['output_share']:.1f}"])
+                       f"{100 * row['output_share']:.1f}", str(row["output_steps"])])
         if want_scaling:
             by = {main.sim.threads: main, **extra}
             p1, p2 = by[1].median, by[2].median
@@ -564,8 +563,9 @@ def run(args: argparse.Namespace) -> int:
         say("Mpart-steps/s: slider particles x steps / seconds inside Simulation.advance")
         say("state B/p: bytes of the System's arrays (state + static) per slider particle")
         say("peak RSS B/p: the process's peak RSS so far per slider particle")
-        say(f"output %: H5MD output time / run time, default schedule (series/fields/snapshots "
-            f"every {sched} steps, plus step 0 and the final step), run of ~{seconds:g} s")
+        say(f"output %: H5MD output time / run time of a run of 'of steps' steps (~{seconds:g} s) "
+            f"at the default schedule: series/fields/snapshots every {sched} steps, plus "
+            "step 0 and the final step")
     else:
         print(json.dumps(result, indent=2), file=out, flush=True)
     return 0

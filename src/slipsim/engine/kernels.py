@@ -72,10 +72,12 @@ def _bond(px, py, pz, ux, uy, uz, b, on, k, rest, eta, xi, yi, zi, vxi, vyi, vzi
     fx, fy, fz, gx, gy, gz = spring_damper(px[b] - xi, py[b] - yi, pz[b] - zi,
                                            dvx, dvy, dvz, k, rest, eta)
     w = 0.5 * eta * (dvx * dvx + dvy * dvy + dvz * dvz)
-    # a select, not a product: an absent neighbour may sit at distance zero or infinity
-    if on:
-        return fx, fy, fz, gx, gy, gz, w
-    return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    # selects, not products (an absent neighbour may sit at distance zero or infinity),
+    # and no branch, so that the loop over particles vectorises
+    present = on != 0
+    return (fx if present else 0.0, fy if present else 0.0, fz if present else 0.0,
+            gx if present else 0.0, gy if present else 0.0, gz if present else 0.0,
+            w if present else 0.0)
 
 
 @law
@@ -132,32 +134,34 @@ def _lattice_force(px, py, pz, ux, uy, uz, a, m, sp):
 
 
 @law
-def _kick_drift(pc, vc, pn, vn, a, fx, fy, fz, gx, gy, gz, face, xw, prm):
-    """Add piston and gravity, advance particle ``a`` into the next buffer.
+def _kick_drift(px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, a, fx, fy, fz, gx, gy, gz,
+                face, xw, prm):
+    """Add piston and gravity, advance slot ``a`` from buffer (p, u) into buffer (q, w).
 
-    Returns its damping power −F_damp · v(t_s), or NaN if it left the domain or is
-    not finite (NaN fails every comparison, so one test catches both).
+    Returns its damping power −F_damp · v(t_s), or NaN if it left the domain or is not
+    finite (NaN fails every comparison, so one test catches both).  One-dimensional
+    views and no branches: the loop over particles around it vectorises.
     """
-    xi, yi, zi = pc[0, a], pc[1, a], pc[2, a]
-    vxi, vyi, vzi = vc[0, a], vc[1, a], vc[2, a]
+    xi, yi, zi = px[a], py[a], pz[a]
+    vxi, vyi, vzi = ux[a], uy[a], uz[a]
     fx += face * piston_force(xi, xw, prm.kw)
     fz -= prm.m0 * prm.g
     c = prm.dt / prm.m0
-    wx = vxi + (fx + gx) * c
-    wy = vyi + (fy + gy) * c
-    wz = vzi + (fz + gz) * c
-    qx = xi + wx * prm.dt
-    qy = yi + wy * prm.dt
-    qz = zi + wz * prm.dt
-    vn[0, a] = wx
-    vn[1, a] = wy
-    vn[2, a] = wz
-    pn[0, a] = qx
-    pn[1, a] = qy
-    pn[2, a] = qz
-    power = -0.5 * (gx * (vxi + wx) + gy * (vyi + wy) + gz * (vzi + wz))
-    inside = ((prm.x_lo <= qx <= prm.x_hi) and (prm.y_lo <= qy <= prm.y_hi)
-              and (prm.z_lo <= qz <= prm.z_hi) and abs(wx) + abs(wy) + abs(wz) < np.inf)
+    vx = vxi + (fx + gx) * c
+    vy = vyi + (fy + gy) * c
+    vz = vzi + (fz + gz) * c
+    x = xi + vx * prm.dt
+    y = yi + vy * prm.dt
+    z = zi + vz * prm.dt
+    wx[a] = vx
+    wy[a] = vy
+    wz[a] = vz
+    qx[a] = x
+    qy[a] = y
+    qz[a] = z
+    power = -0.5 * (gx * (vxi + vx) + gy * (vyi + vy) + gz * (vzi + vz))
+    inside = ((x >= prm.x_lo) & (x <= prm.x_hi) & (y >= prm.y_lo) & (y <= prm.y_hi)
+              & (z >= prm.z_lo) & (z <= prm.z_hi) & (abs(vx) + abs(vy) + abs(vz) < np.inf))
     return power if inside else np.nan
 
 
@@ -275,12 +279,10 @@ def advance(pos, vel, step0, nsteps, prm, sp, mask, face, face_index, base, cell
     for s in range(nsteps):
         step = step0 + s
         cur = step % 2
-        pc = pos[cur]
-        vc = vel[cur]
-        pn = pos[1 - cur]
-        vn = vel[1 - cur]
-        px, py, pz = pc[0], pc[1], pc[2]
-        ux, uy, uz = vc[0], vc[1], vc[2]
+        px, py, pz = pos[cur, 0], pos[cur, 1], pos[cur, 2]
+        ux, uy, uz = vel[cur, 0], vel[cur, 1], vel[cur, 2]
+        qx, qy, qz = pos[1 - cur, 0], pos[1 - cur, 1], pos[1 - cur, 2]
+        wx, wy, wz = vel[1 - cur, 0], vel[1 - cur, 1], vel[1 - cur, 2]
         t = step * dt
         xw = prm.x_w0 + prm.vw * max(t - prm.settle_time, 0.0)
         # 1. junctions of the bottom layer, from x(t_s)
@@ -306,15 +308,16 @@ def advance(pos, vel, step0, nsteps, prm, sp, mask, face, face_index, base, cell
             eta_b = contact_damping[i]
             dissipation[i] += (f[6] + eta_b * (vxi * vxi + vyi * vyi + vzi * vzi)) * dt
             power[i] = _kick_drift(
-                pc, vc, pn, vn, a, f[0] + contact_force[0, i], f[1] + contact_force[1, i],
+                px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, a,
+                f[0] + contact_force[0, i], f[1] + contact_force[1, i],
                 f[2] + contact_force[2, i], f[3] - eta_b * vxi, f[4] - eta_b * vyi,
                 f[5] - eta_b * vzi, face[i], xw, prm)
         # 3. every other layer
         for i in prange(nb, n):
             a = pad + i
             f = _lattice_force(px, py, pz, ux, uy, uz, a, mask[i], sp)
-            power[i] = _kick_drift(pc, vc, pn, vn, a, f[0], f[1], f[2], f[3], f[4], f[5],
-                                   face[i], xw, prm)
+            power[i] = _kick_drift(px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, a,
+                                   f[0], f[1], f[2], f[3], f[4], f[5], face[i], xw, prm)
         # 4. sums in index order, and the checks
         fx_piston = 0.0
         for q in range(face_index.shape[0]):
@@ -335,7 +338,8 @@ def advance(pos, vel, step0, nsteps, prm, sp, mask, face, face_index, base, cell
                     a = pad + i
                     finite = True
                     for c in range(3):
-                        finite = finite and np.isfinite(pn[c, a]) and np.isfinite(vn[c, a])
+                        finite = (finite and np.isfinite(pos[1 - cur, c, a])
+                                  and np.isfinite(vel[1 - cur, c, a]))
                     error[0] = ERR_NONFINITE if not finite else ERR_OUTSIDE
                     error[1] = i
                     error[2] = step + 1

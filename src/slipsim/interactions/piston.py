@@ -13,7 +13,8 @@ from .._jit import law
 
 @law
 def piston_force(x, xw, kw):
-    return kw * max(xw - x, 0.0)
+    overlap = xw - x
+    return kw * overlap if overlap > 0.0 else 0.0   # a select: keeps particle loops vectorised
 
 
 def wall_position(t, x_w0: float, vw: float, settle_time: float):
