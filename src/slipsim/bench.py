@@ -201,6 +201,7 @@ class _Measured:
         step, state = saved
         self.sim.system.restore_state(state)
         self.sim.step = step
+        self.sim._next_observed = step
 
     def measure(self) -> float:
         """One run of ``self.steps`` steps from the saved state; returns particle-steps/s."""
@@ -220,32 +221,49 @@ class _Measured:
         return statistics.median(self.runs)
 
     def output_share(self, seconds: float) -> dict:
-        """Output time / run time of an H5MD run from step 0 at the configured schedule."""
-        from slipsim.io.h5md import RUN_FILE, H5MDWriter
+        """Share of run time spent on output at the configured (default) schedule.
+
+        A short run cannot contain a typical mix of frames (a snapshot comes every 10⁴
+        steps), so each kind is timed on its own: a writer recording only series, only
+        fields or only snapshots, every step, for a few frames (the first and the final
+        frame left out); then share = Σ cost/every ÷ (step time + Σ cost/every).
+        """
+        from slipsim.io.h5md import H5MDWriter
         from slipsim.model.parameters import config_to_dict, config_to_toml
 
         sim = self.sim
         cfg = sim.config
         o = cfg.output
-        steps = max(10, round(seconds * self.rate))
-        self._rewind(self.initial)
-        with tempfile.TemporaryDirectory(prefix="slipsim-bench-") as tmp:
-            writer = _TimedReporter(H5MDWriter(
-                tmp, config_toml=config_to_toml(cfg), config_json=json.dumps(config_to_dict(cfg)),
-                derived=sim.derived.as_dict(), seed=cfg.seed, version=__version__,
-                shape=sim.system.shape, base_positions=sim.system.base,
-                series_every=o.series_every, field_every=o.field_every,
-                snapshot_every=o.snapshot_every))
-            t0 = time.perf_counter()
-            try:
-                sim.run(steps=steps, reporters=[writer])
-            finally:
-                writer.close()
-            total = time.perf_counter() - t0
-            file_bytes = (Path(tmp) / RUN_FILE).stat().st_size
-        return {"output_share": writer.seconds / total, "output_s": writer.seconds,
-                "output_run_s": total, "output_steps": steps, "output_reports": writer.reports,
-                "output_file_bytes": file_bytes,
+        schedule = {"series": o.series_every, "fields": o.field_every,
+                    "snapshots": o.snapshot_every}
+        frames = 6
+        per_frame = {}
+        for kind, every in schedule.items():
+            if every <= 0:
+                continue
+            only = {k: (1 if k == kind else 0) for k in schedule}
+            self._rewind(self.saved)
+            with tempfile.TemporaryDirectory(prefix="slipsim-bench-") as tmp:
+                writer = _TimedReporter(H5MDWriter(
+                    tmp, config_toml=config_to_toml(cfg),
+                    config_json=json.dumps(config_to_dict(cfg)),
+                    derived=sim.derived.as_dict(), seed=cfg.seed, version=__version__,
+                    shape=sim.system.shape, base_positions=sim.system.base,
+                    series_every=only["series"], field_every=only["fields"],
+                    snapshot_every=only["snapshots"]))
+                try:
+                    sim.run(steps=sim.step + frames + 1, reporters=[writer])
+                finally:
+                    before = writer.seconds
+                    writer.close()
+            # the middle frames, plus the one flush (at close) that a real run amortises
+            # over many more frames: an upper bound
+            middle = writer.report_seconds[1:-1]
+            per_frame[kind] = (sum(middle) + writer.seconds - before) / len(middle)
+        step_s = self.n / self.median
+        out_per_step = sum(per_frame[k] / schedule[k] for k in per_frame)
+        return {"output_share": out_per_step / (step_s + out_per_step),
+                "output_seconds_per_frame": per_frame, "step_seconds": step_s,
                 "output_schedule": {"series_every": o.series_every,
                                     "field_every": o.field_every,
                                     "snapshot_every": o.snapshot_every}}
@@ -258,6 +276,7 @@ class _TimedReporter:
         self.inner = inner
         self.seconds = 0.0
         self.reports = 0
+        self.report_seconds: list[float] = []
 
     def _timed(self, fn, *args, **kw):
         t0 = time.perf_counter()
@@ -271,7 +290,9 @@ class _TimedReporter:
 
     def report(self, frame, final=False):
         self.reports += 1
-        return self._timed(self.inner.report, frame, final=final)
+        before = self.seconds
+        self._timed(self.inner.report, frame, final=final)
+        self.report_seconds.append(self.seconds - before)
 
     def close(self):
         return self._timed(self.inner.close)
@@ -462,7 +483,7 @@ def run(args: argparse.Namespace) -> int:
     table = _Table([("case", 12, "<"), ("particles", 10, ">"), ("threads", 7, ">"),
                     ("Mpart-steps/s", 13, ">"), ("runs min-max", 12, ">"),
                     ("build s", 7, ">"), ("state B/p", 9, ">"), ("peak RSS B/p", 12, ">"),
-                    ("output %", 8, ">"), ("of steps", 8, ">")], out)
+                    ("output %", 8, ">")], out)
     if text:
         table.header()
 
@@ -509,7 +530,7 @@ def run(args: argparse.Namespace) -> int:
                        _m(main.median), f"{_m(min(main.runs))}-{_m(max(main.runs))}",
                        f"{main.build_s:.3g}", f"{row['state_bytes_per_particle']:.0f}",
                        _fmt_int(row["peak_rss_bytes_per_particle"]),
-                       f"{100 * row['output_share']:.1f}", str(row["output_steps"])])
+                       f"{100 * row['output_share']:.1f}"])
         if want_scaling:
             by = {main.sim.threads: main, **extra}
             p1, p2 = by[1].median, by[2].median
@@ -563,9 +584,9 @@ def run(args: argparse.Namespace) -> int:
         say("Mpart-steps/s: slider particles x steps / seconds inside Simulation.advance")
         say("state B/p: bytes of the System's arrays (state + static) per slider particle")
         say("peak RSS B/p: the process's peak RSS so far per slider particle")
-        say(f"output %: H5MD output time / run time of a run of 'of steps' steps (~{seconds:g} s) "
-            f"at the default schedule: series/fields/snapshots every {sched} steps, plus "
-            "step 0 and the final step")
+        say(f"output %: share of run time spent on H5MD output at the default schedule "
+            f"(series/fields/snapshots every {sched} steps), from each kind's measured "
+            "cost per frame (one flush included)")
     else:
         print(json.dumps(result, indent=2), file=out, flush=True)
     return 0
