@@ -101,3 +101,14 @@ def test_same_seed_gives_identical_data_and_another_seed_another_base():
     np.testing.assert_array_equal(a_sim.system.base, b_sim.system.base)
     assert not np.array_equal(a_sim.system.base, c_sim.system.base)
     assert not np.array_equal(a.positions[-1], c.positions[-1])
+
+
+def test_recorded_junction_energy_equals_the_numpy_twin():
+    sim = Simulation(make_config(*ROUGH))
+    rec = Recorder(every=400)
+    sim.run(reporters=[rec])
+    s, d = sim.system, sim.derived
+    bottom = s.lattice(s.pos, rec.steps[-1] % 2)[:, 0].reshape(3, -1).T
+    expected = contacts.junction_energy_reference(bottom, s.base, s.junctions, d.kb, d.l0)
+    assert expected > 0
+    assert rec.series[-1]["energy_contacts"] == pytest.approx(expected, rel=1e-12)

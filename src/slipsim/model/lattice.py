@@ -27,20 +27,6 @@ NNN_HALF = ((1, 1, 0), (1, -1, 0), (1, 0, 1), (1, 0, -1), (0, 1, 1), (0, 1, -1))
 SQRT2 = math.sqrt(2.0)
 
 
-def offset_table(k1: float, k2: float, eta1: float, eta2: float, l0: float):
-    """All 18 neighbour offsets with their spring constant, rest length and damping.
-
-    Returns ``(offsets (18, 3) int64, stiffness (18,), rest_length (18,), eta (18,))``.
-    The rest lengths are the exact initial distances l0 and √2·l0 of the regular lattice.
-    """
-    offsets = np.array(NN_OFFSETS + NNN_OFFSETS, dtype=np.int64)
-    nn = len(NN_OFFSETS)
-    stiffness = np.where(np.arange(18) < nn, k1, k2).astype(np.float64)
-    rest = np.where(np.arange(18) < nn, l0, SQRT2 * l0).astype(np.float64)
-    eta = np.where(np.arange(18) < nn, eta1, eta2).astype(np.float64)
-    return offsets, stiffness, rest, eta
-
-
 def slider_positions(nx: int, ny: int, nz: int, l0: float, origin=(0.0, 0.0, 0.0)) -> np.ndarray:
     """Initial (n, 3) positions, regular spacing l0, particle (0,0,0) at ``origin``."""
     iz, iy, ix = np.meshgrid(np.arange(nz), np.arange(ny), np.arange(nx), indexing="ij")
@@ -62,8 +48,8 @@ def bond_list(nx: int, ny: int, nz: int):
         for dx, dy, dz in offsets:
             src = idx[max(0, -dz):nz - max(0, dz), max(0, -dy):ny - max(0, dy),
                       max(0, -dx):nx - max(0, dx)]
-            dst = idx[max(0, dz):nz - max(0, -dz) or None, max(0, dy):ny - max(0, -dy) or None,
-                      max(0, dx):nx - max(0, -dx) or None]
+            dst = idx[max(0, dz):nz + min(0, dz), max(0, dy):ny + min(0, dy),
+                      max(0, dx):nx + min(0, dx)]
             first.append(src.ravel())
             second.append(dst.ravel())
             kind.append(np.full(src.size, nearest))
