@@ -228,8 +228,7 @@ class _Measured:
         fields or only snapshots, every step, for a few frames (the first and the final
         frame left out); then share = Σ cost/every ÷ (step time + Σ cost/every).
         """
-        from slipsim.io.h5md import H5MDWriter
-        from slipsim.model.parameters import config_to_dict, config_to_toml
+        from slipsim.runner import h5md_writer
 
         sim = self.sim
         cfg = sim.config
@@ -244,12 +243,8 @@ class _Measured:
             only = {k: (1 if k == kind else 0) for k in schedule}
             self._rewind(self.saved)
             with tempfile.TemporaryDirectory(prefix="slipsim-bench-") as tmp:
-                writer = _TimedReporter(H5MDWriter(
-                    tmp, config_toml=config_to_toml(cfg),
-                    config_json=json.dumps(config_to_dict(cfg)),
-                    derived=sim.derived.as_dict(), seed=cfg.seed, version=__version__,
-                    shape=sim.system.shape, base_positions=sim.system.base,
-                    series_every=only["series"], field_every=only["fields"],
+                writer = _TimedReporter(h5md_writer(
+                    sim, tmp, series_every=only["series"], field_every=only["fields"],
                     snapshot_every=only["snapshots"]))
                 try:
                     sim.run(steps=sim.step + frames + 1, reporters=[writer])

@@ -55,26 +55,33 @@ def prepare_directory(out: Path, force: bool) -> None:
     out.mkdir(parents=True, exist_ok=True)
 
 
+def h5md_writer(sim, out, **schedule):
+    """The H5MD writer of ``sim`` into directory ``out``; ``schedule`` overrides
+    ``series_every``/``field_every``/``snapshot_every`` of the configuration."""
+    from .io.h5md import H5MDWriter
+    from .model.parameters import config_to_dict, config_to_toml
+
+    cfg, o = sim.config, sim.config.output
+    every = {"series_every": o.series_every, "field_every": o.field_every,
+             "snapshot_every": o.snapshot_every, **schedule}
+    return H5MDWriter(
+        out, config_toml=config_to_toml(cfg), config_json=json.dumps(config_to_dict(cfg)),
+        derived=sim.derived.as_dict(), seed=cfg.seed, version=__version__,
+        shape=sim.system.shape, base_positions=sim.system.base, **every)
+
+
 def run(config, out, *, force: bool = False, progress=None, reporters=()) -> RunSummary:
     """Simulate ``config`` into directory ``out``; returns a summary.
 
     ``progress`` is a callable (see :class:`slipsim.io.progress.Progress`) or None.
     """
     from .engine.simulation import Simulation
-    from .io.h5md import H5MDWriter
-    from .model.parameters import config_to_dict, config_to_toml
 
     out = Path(out)
     check_directory(out, force)
     sim = Simulation(config)       # validates threads etc. before anything is written
     prepare_directory(out, force)
-    o = config.output
-    writer = H5MDWriter(
-        out, config_toml=config_to_toml(config), config_json=json.dumps(config_to_dict(config)),
-        derived=sim.derived.as_dict(), seed=config.seed, version=__version__,
-        shape=sim.system.shape, base_positions=sim.system.base,
-        series_every=o.series_every, field_every=o.field_every, snapshot_every=o.snapshot_every,
-    )
+    writer = h5md_writer(sim, out)
     all_reporters = [writer, *reporters]
     start_step = sim.step
     t0 = time.perf_counter()

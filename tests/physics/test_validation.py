@@ -8,6 +8,7 @@ import pytest
 
 from conftest import Recorder, make_config
 from slipsim.engine.simulation import Simulation
+from slipsim.model.derived import derive
 
 SMALL = ("slider.nx=6", "slider.ny=6", "slider.nz=3")
 
@@ -96,8 +97,6 @@ def energy_error(dt):
 
 
 def test_undamped_energy_error_falls_as_dt_squared():
-    tau = make_config()  # noqa: F841
-    from slipsim.model.derived import derive
     d = derive(make_config("slider.nx=6", "slider.ny=4", "slider.nz=4"))
     coarse, work = energy_error(d.tau / 5)
     fine, _ = energy_error(d.tau / 10)
@@ -109,7 +108,6 @@ def test_undamped_energy_error_falls_as_dt_squared():
 def test_damped_energy_budget_closes():
     # every interaction on: ΔE_mech = W_piston − E_dissipated, to integrator accuracy
     def residual(dt_div):
-        from slipsim.model.derived import derive
         d = derive(make_config(*SMALL))
         sim, rec = series_run(*SMALL, "load.gravity=5e4", "damping.q=0.2",
                               "base.roughness=0.08", "piston.velocity=0.5",

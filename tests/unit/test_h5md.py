@@ -15,7 +15,6 @@ import h5py
 import numpy as np
 import pytest
 
-from slipsim.io.h5md import H5MDWriter
 from slipsim.io.reader import RunData, open_run
 from slipsim.observables import FIELDS, SERIES, SNAPSHOT
 
