@@ -225,8 +225,9 @@ class _Measured:
 
         A short run cannot contain a typical mix of frames (a snapshot comes every 10⁴
         steps), so each kind is timed on its own: a writer recording only series, only
-        fields or only snapshots, every step, for a few frames (the first and the final
-        frame left out); then share = Σ cost/every ÷ (step time + Σ cost/every).
+        fields or only snapshots, every step, for 50, 20 or 6 frames (the first and the
+        final frame left out, the flush at close counted); then
+        share = Σ cost/every ÷ (step time + Σ cost/every).
         """
         from slipsim.runner import h5md_writer
 
@@ -235,11 +236,14 @@ class _Measured:
         o = cfg.output
         schedule = {"series": o.series_every, "fields": o.field_every,
                     "snapshots": o.snapshot_every}
-        frames = 6
+        # enough frames that the one flush at close is amortised roughly as in a real run
+        # (which flushes every 2 s), few enough that 10⁶-particle snapshots stay cheap
+        frames_of = {"series": 50, "fields": 20, "snapshots": 6}
         per_frame = {}
         for kind, every in schedule.items():
             if every <= 0:
                 continue
+            frames = frames_of[kind]
             only = {k: (1 if k == kind else 0) for k in schedule}
             self._rewind(self.saved)
             with tempfile.TemporaryDirectory(prefix="slipsim-bench-") as tmp:

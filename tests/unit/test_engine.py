@@ -112,3 +112,14 @@ def test_recorded_junction_energy_equals_the_numpy_twin():
     expected = contacts.junction_energy_reference(bottom, s.base, s.junctions, d.kb, d.l0)
     assert expected > 0
     assert rec.series[-1]["energy_contacts"] == pytest.approx(expected, rel=1e-12)
+
+
+def test_compiled_spring_energy_equals_the_numpy_twin():
+    sim = Simulation(make_config(*ROUGH))
+    rec = Recorder(every=400)
+    sim.run(reporters=[rec])
+    s, d = sim.system, sim.derived
+    pos = s.lattice(s.pos, rec.steps[-1] % 2)
+    expected = springs.lattice_energy(pos, d.k1, d.k2, d.l0)
+    assert expected > 0
+    assert rec.series[-1]["energy_springs"] == pytest.approx(expected, rel=1e-12)

@@ -27,7 +27,7 @@ from collections import namedtuple
 
 import numpy as np
 
-from .._jit import law, parallel_kernel, prange
+from .._jit import kernel, law, parallel_kernel, prange
 from ..interactions.contacts import (
     ERR_BROKEN_TABLE_FULL,
     ERR_JUNCTION_TABLE_FULL,
@@ -352,3 +352,28 @@ def advance(pos, vel, step0, nsteps, prm, sp, mask, face, face_index, base, cell
                     error[2] = step
                     return s + 1
     return nsteps
+
+
+#: Bits of the forward half of the neighbours (each spring once): NN +x, +y, +z, then the
+#: NNN (1,1,0), (1,−1,0), (1,0,1), (1,0,−1), (0,1,1), (0,1,−1), in the mask's numbering.
+_HALF_BITS = (0, 2, 4, 6, 7, 10, 11, 14, 15)
+
+
+@kernel
+def lattice_energy(px, py, pz, mask, sp, pad):
+    """Elastic energy ½ k (|d| − eq)² of every internal spring (each counted once)."""
+    offsets = (sp.o0, sp.o2, sp.o4, sp.o6, sp.o7, sp.o10, sp.o11, sp.o14, sp.o15)
+    total = 0.0
+    for i in range(mask.shape[0]):
+        a = pad + i
+        m = mask[i]
+        for h in range(9):
+            if (m >> _HALF_BITS[h]) & 1:
+                b = a + offsets[h]
+                dx = px[b] - px[a]
+                dy = py[b] - py[a]
+                dz = pz[b] - pz[a]
+                r = np.sqrt(dx * dx + dy * dy + dz * dz)
+                k, rest = (sp.k1, sp.rest1) if h < 3 else (sp.k2, sp.rest2)
+                total += 0.5 * k * (r - rest) * (r - rest)
+    return total

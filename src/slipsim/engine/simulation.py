@@ -32,7 +32,6 @@ from ..interactions.contacts import (
     ERR_OVERCOMPRESSED,
     OVERCOMPRESSED,
 )
-from ..interactions.springs import lattice_energy
 from ..model.derived import derive
 from .kernels import (
     ACC_DISSIPATED,
@@ -41,6 +40,7 @@ from .kernels import (
     ERR_NONFINITE,
     ERR_OUTSIDE,
     advance,
+    lattice_energy,
 )
 from .system import build_system
 
@@ -76,6 +76,7 @@ class Frame:
         self.step = step
         self.time = step * sim.derived.dt
         s, b = sim.system, step % 2
+        self._buffer = b
         self._pos = s.lattice(s.pos, b)                                         # x(t)
         self._vel = 0.5 * (s.lattice(s.vel, b) + s.lattice(s.vel, 1 - b))      # v(t)
         # the junction damping was applied with v(t − dt/2): report the force as applied
@@ -108,7 +109,8 @@ class Frame:
             "com_acceleration": total / d.mass_total,
             "contacts": float(s.contact_count.sum()),
             "energy_kinetic": 0.5 * d.m0 * float((vel * vel).sum()),
-            "energy_springs": lattice_energy(pos, d.k1, d.k2, d.l0),
+            "energy_springs": lattice_energy(s.pos[self._buffer, 0], s.pos[self._buffer, 1],
+                                             s.pos[self._buffer, 2], s.mask, s.springs, s.pad),
             "energy_contacts": sim.junction_energy(pos[:, 0]),
             "energy_piston": piston.energy(face_x, xw, d.kw) if s.params.piston_on else 0.0,
             "energy_gravity": gravity.energy(pos[2], d.m0, d.g),
