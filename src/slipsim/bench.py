@@ -177,8 +177,6 @@ class _Measured:
         self.sim = sim
         self.build_s = build_s
         self.n = sim.derived.n_slider
-        s = sim.system
-        self.initial = (sim.step, s.copy_state())
         # warm-up: doubling step counts until one call lasts long enough to give a rate
         warm = min(0.5, max(0.02, seconds / 10))
         n = 1
@@ -189,7 +187,7 @@ class _Measured:
             n *= 2
         self.rate = n / max(t, 1e-9)                      # steps per second
         self.steps = max(1, round(seconds * self.rate))   # per measured run
-        self.saved = (sim.step, s.copy_state())
+        self.saved = sim.save_state()
         self.runs: list[float] = []
 
     def _advance(self, n: int) -> float:
@@ -197,15 +195,9 @@ class _Measured:
         self.sim.advance(n)
         return time.perf_counter() - t0
 
-    def _rewind(self, saved) -> None:
-        step, state = saved
-        self.sim.system.restore_state(state)
-        self.sim.step = step
-        self.sim._next_observed = step
-
     def measure(self) -> float:
         """One run of ``self.steps`` steps from the saved state; returns particle-steps/s."""
-        self._rewind(self.saved)
+        self.sim.restore_state(self.saved)
         chunk = max(1, int(self.rate * CHUNK_SECONDS))
         left, inside = self.steps, 0.0
         while left > 0:
@@ -245,7 +237,7 @@ class _Measured:
                 continue
             frames = frames_of[kind]
             only = {k: (1 if k == kind else 0) for k in schedule}
-            self._rewind(self.saved)
+            self.sim.restore_state(self.saved)
             with tempfile.TemporaryDirectory(prefix="slipsim-bench-") as tmp:
                 writer = _TimedReporter(h5md_writer(
                     sim, tmp, series_every=only["series"], field_every=only["fields"],

@@ -123,3 +123,18 @@ def test_compiled_spring_energy_equals_the_numpy_twin():
     expected = springs.lattice_energy(pos, d.k1, d.k2, d.l0)
     assert expected > 0
     assert rec.series[-1]["energy_springs"] == pytest.approx(expected, rel=1e-12)
+
+
+def test_restoring_a_saved_state_continues_bit_for_bit():
+    sim = Simulation(make_config(*ROUGH))
+    sim.advance(150)
+    saved = sim.save_state()
+    first = Recorder(every=50, positions=True)
+    sim.run(reporters=[first])
+    sim.restore_state(saved)
+    again = Recorder(every=50, positions=True)
+    sim.run(reporters=[again])
+    assert first.steps == again.steps and first.steps[0] == 150
+    np.testing.assert_array_equal(np.array(first.positions), np.array(again.positions))
+    np.testing.assert_array_equal(first.column("energy_dissipated"),
+                                  again.column("energy_dissipated"))

@@ -77,11 +77,11 @@ class Frame:
         self.time = step * sim.derived.dt
         s, b = sim.system, step % 2
         self._buffer = b
+        half = s.lattice(s.vel, b)                                              # v(t − dt/2)
         self._pos = s.lattice(s.pos, b)                                         # x(t)
-        self._vel = 0.5 * (s.lattice(s.vel, b) + s.lattice(s.vel, 1 - b))      # v(t)
+        self._vel = 0.5 * (half + s.lattice(s.vel, 1 - b))                      # v(t)
         # the junction damping was applied with v(t − dt/2): report the force as applied
-        half = s.lattice(s.vel, b)[:, 0].reshape(3, -1)
-        self._contact = s.contact_force - s.contact_damping * half              # (3, nb)
+        self._contact = s.contact_force - s.contact_damping * half[:, 0].reshape(3, -1)
 
     def positions(self) -> np.ndarray:
         return self._pos.reshape(3, -1).T.copy()
@@ -213,6 +213,8 @@ class Simulation:
 
     def _run(self, steps, reporters, progress, interrupted) -> None:
         final = self.derived.steps if steps is None else steps
+        # after a bare advance() the buffers hold step − 1 and later only
+        self._next_observed = max(self._next_observed, self.step - 1)
         particles = self.derived.n_slider
         rate = None   # steps per second, measured
         t_start = _time.perf_counter()
@@ -250,6 +252,19 @@ class Simulation:
             self._next_observed = target + 1
             if is_final:
                 return
+
+    def save_state(self) -> dict:
+        """A copy of the whole dynamical state (in memory), for :meth:`restore_state`."""
+        return {"step": self.step, "next_observed": self._next_observed,
+                "last_field_bottom": self._last_field_bottom.copy(),
+                "system": self.system.copy_state()}
+
+    def restore_state(self, saved: dict) -> None:
+        """Return to a state from :meth:`save_state`; the run continues bit for bit from it."""
+        self.system.restore_state(saved["system"])
+        self.step = saved["step"]
+        self._next_observed = saved["next_observed"]
+        self._last_field_bottom = saved["last_field_bottom"].copy()
 
     def _end_field_interval(self, step: int, final: bool) -> None:
         """Fields' "since the previous frame" counts from the field schedule's frames.
