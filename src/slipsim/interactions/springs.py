@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import law
-from ..model.lattice import NN_HALF, NNN_HALF, SQRT2
+from ..model.lattice import NN_HALF, NNN_HALF, SQRT2, pair_slices
 
 
 @law
@@ -47,14 +47,11 @@ def forces_reference(pos, vel, i, j, k, rest, eta):
 
 def lattice_energy(pos, k1: float, k2: float, l0: float) -> float:
     """Elastic energy ½ k (|d| − eq)² of every internal spring, ``pos`` shaped (3, nz, ny, nx)."""
-    nz, ny, nx = pos.shape[1:]
     total = 0.0
     for k, rest, offsets in ((k1, l0, NN_HALF), (k2, SQRT2 * l0, NNN_HALF)):
-        for dx, dy, dz in offsets:
-            a = pos[:, max(0, -dz):nz - max(0, dz), max(0, -dy):ny - max(0, dy),
-                    max(0, -dx):nx - max(0, dx)]
-            b = pos[:, max(0, dz):nz + min(0, dz), max(0, dy):ny + min(0, dy),
-                    max(0, dx):nx + min(0, dx)]
-            r = np.sqrt(((b - a) ** 2).sum(axis=0))
+        for offset in offsets:
+            here, there = pair_slices(pos.shape[1:], offset)
+            r = np.sqrt(((pos[(slice(None),) + there] - pos[(slice(None),) + here]) ** 2)
+                        .sum(axis=0))
             total += 0.5 * k * float(((r - rest) ** 2).sum())
     return total

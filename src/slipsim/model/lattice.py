@@ -40,16 +40,25 @@ def lattice_indices(nx: int, ny: int, nz: int) -> np.ndarray:
     return np.stack([ix.ravel(), iy.ravel(), iz.ravel()], axis=1)
 
 
+def pair_slices(shape, offset) -> tuple[tuple[slice, ...], tuple[slice, ...]]:
+    """Slices of a (..., nz, ny, nx) lattice array selecting every particle that has a
+    neighbour at ``offset`` = (dx, dy, dz), and those neighbours, in the same order."""
+    nz, ny, nx = shape
+    here, there = [], []
+    for n, d in zip((nz, ny, nx), reversed(offset)):
+        here.append(slice(max(0, -d), n - max(0, d)))
+        there.append(slice(max(0, d), n + min(0, d)))
+    return tuple(here), tuple(there)
+
+
 def bond_list(nx: int, ny: int, nz: int):
     """Every internal spring once: ``(i, j, nearest)`` with ``nearest`` True for NN bonds."""
     idx = np.arange(nx * ny * nz).reshape(nz, ny, nx)
     first, second, kind = [], [], []
     for nearest, offsets in ((True, NN_HALF), (False, NNN_HALF)):
-        for dx, dy, dz in offsets:
-            src = idx[max(0, -dz):nz - max(0, dz), max(0, -dy):ny - max(0, dy),
-                      max(0, -dx):nx - max(0, dx)]
-            dst = idx[max(0, dz):nz + min(0, dz), max(0, dy):ny + min(0, dy),
-                      max(0, dx):nx + min(0, dx)]
+        for offset in offsets:
+            here, there = pair_slices(idx.shape, offset)
+            src, dst = idx[here], idx[there]
             first.append(src.ravel())
             second.append(dst.ravel())
             kind.append(np.full(src.size, nearest))
