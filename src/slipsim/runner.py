@@ -43,8 +43,8 @@ def check_directory(out: Path, force: bool) -> None:
                           "(use --force to overwrite its run)")
 
 
-def prepare_directory(out: Path, force: bool) -> None:
-    check_directory(out, force)
+def prepare_directory(out: Path) -> None:
+    """Create ``out``, removing slipsim's own outputs from it (after :func:`check_directory`)."""
     if out.exists():
         for name in RUN_OUTPUTS:
             target = out / name
@@ -80,7 +80,7 @@ def run(config, out, *, force: bool = False, progress=None, reporters=()) -> Run
     out = Path(out)
     check_directory(out, force)
     sim = Simulation(config)       # validates threads etc. before anything is written
-    prepare_directory(out, force)
+    prepare_directory(out)
     writer = h5md_writer(sim, out)
     all_reporters = [writer, *reporters]
     start_step = sim.step
