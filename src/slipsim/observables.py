@@ -64,5 +64,8 @@ SNAPSHOT = dict(
     [
         _q("position", "m", True, "slider particle positions"),
         _q("velocity", "m/s", True, "slider particle velocities"),
+        _q("force", "N", True, "total force on each slider particle (springs, junctions, damping, "
+           "piston, gravity)"),
+        _q("contacts", "1", False, "number of base junctions of each slider particle"),
     ]
 )

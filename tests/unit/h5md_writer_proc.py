@@ -47,6 +47,14 @@ def velocities(step: int, n: int) -> np.ndarray:
     return -positions(step, n) * 2.0
 
 
+def forces(step: int, n: int) -> np.ndarray:
+    return positions(step, n) * 3.0
+
+
+def contacts(step: int, n: int) -> np.ndarray:
+    return np.arange(n, dtype=np.float64) % 3 + step
+
+
 class FakeFrame:
     """A deterministic stand-in for the engine's Frame; counts what was asked for."""
 
@@ -56,7 +64,7 @@ class FakeFrame:
         self.step = int(step)
         self.time = self.step * DT
         self.nx, self.ny, self.nz = shape
-        self.calls = {"series": 0, "fields": 0, "positions": 0, "velocities": 0}
+        self.calls = {"series": 0, "fields": 0, "positions": 0, "velocities": 0, "forces": 0, "contacts": 0}
 
     def series(self):
         self.calls["series"] += 1
@@ -73,6 +81,14 @@ class FakeFrame:
     def velocities(self):
         self.calls["velocities"] += 1
         return velocities(self.step, self.nx * self.ny * self.nz)
+
+    def forces(self):
+        self.calls["forces"] += 1
+        return forces(self.step, self.nx * self.ny * self.nz)
+
+    def contacts(self):
+        self.calls["contacts"] += 1
+        return contacts(self.step, self.nx * self.ny * self.nz)
 
 
 def base_positions(n: int = 10) -> np.ndarray:

@@ -58,6 +58,8 @@ def _check_values(run: RunData):
     for i, s in enumerate(run.snapshots.step.values):
         np.testing.assert_array_equal(run.snapshots.position.values[i], fake.positions(int(s), n))
         np.testing.assert_array_equal(run.snapshots.velocity.values[i], fake.velocities(int(s), n))
+        np.testing.assert_array_equal(run.snapshots.force.values[i], fake.forces(int(s), n))
+        np.testing.assert_array_equal(run.snapshots.contacts.values[i], fake.contacts(int(s), n))
     for ds in (run.series, run.fields, run.snapshots):
         np.testing.assert_allclose(ds.time.values, ds.step.values * fake.DT)
         assert np.all(np.diff(ds.step.values) > 0)
@@ -101,9 +103,9 @@ def test_dataset_shapes_dtypes_and_resizable_chunking(tmp_path):
             g = f[f"observables/bottom/{name}"]
             assert g["value"].shape == (n_fields, NY, NX) + ((3,) if q.vector else ())
             assert g["step"].shape == (n_fields,)
-        for name in SNAPSHOT:
+        for name, q in SNAPSHOT.items():
             g = f[f"particles/slider/{name}"]
-            assert g["value"].shape == (n_snaps, N, 3)
+            assert g["value"].shape == (n_snaps, N) + ((3,) if q.vector else ())
             assert g["step"].shape == (n_snaps,)
         assert f["particles/base/position"].shape == (10, 3)
 
@@ -139,7 +141,8 @@ def test_every_zero_switches_output_off_except_final_frame(tmp_path):
     assert [w.next_step(s) for s in (0, 1, 4, 5)] == [0, 4, 4, 8]
     f0 = fake.FakeFrame(0)
     w.report(f0)
-    assert f0.calls == {"series": 1, "fields": 0, "positions": 0, "velocities": 0}  # output is lazy
+    assert f0.calls == {"series": 1, "fields": 0, "positions": 0, "velocities": 0,
+                        "forces": 0, "contacts": 0}  # output is lazy
     fake.drive(w, 1, 12)
     w.report(fake.FakeFrame(12), final=True)
     w.report(fake.FakeFrame(12), final=True)  # a repeated final frame is not recorded twice
@@ -200,6 +203,16 @@ def test_config_toml_file_written_and_equal_to_stored_string(tmp_path):
     on_disk = (tmp_path / "config.toml").read_text(encoding="utf-8")
     assert on_disk == fake.CONFIG_TOML == open_run(tmp_path).config_toml
     assert sorted(p.name for p in tmp_path.iterdir()) == ["config.toml", "run.h5"]  # no temp files left
+
+
+def test_run_files_get_the_usual_permissions_not_those_of_a_temporary_file(tmp_path):
+    old = os.umask(0o022)
+    try:
+        _run(tmp_path)
+    finally:
+        os.umask(old)
+    for name in ("run.h5", "config.toml"):
+        assert (tmp_path / name).stat().st_mode & 0o777 == 0o644, name
 
 
 def test_existing_run_h5_raises_file_exists_error(tmp_path):

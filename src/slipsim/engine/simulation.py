@@ -79,7 +79,10 @@ class Frame:
         self._buffer = b
         half = s.lattice(s.vel, b)                                              # v(t − dt/2)
         self._pos = s.lattice(s.pos, b)                                         # x(t)
-        self._vel = 0.5 * (half + s.lattice(s.vel, 1 - b))                      # v(t)
+        ahead = s.lattice(s.vel, 1 - b)                                         # v(t + dt/2)
+        self._vel = 0.5 * (half + ahead)                                        # v(t)
+        # the kick of step t applied the total force: F(t) = m0 (v(t + dt/2) − v(t − dt/2)) / dt
+        self._force = (ahead - half) * (sim.derived.m0 / sim.derived.dt)
         # the junction damping was applied with v(t − dt/2): report the force as applied
         self._contact = s.contact_force - s.contact_damping * half[:, 0].reshape(3, -1)
 
@@ -88,6 +91,14 @@ class Frame:
 
     def velocities(self) -> np.ndarray:
         return self._vel.reshape(3, -1).T.copy()
+
+    def forces(self) -> np.ndarray:
+        return self._force.reshape(3, -1).T.copy()
+
+    def contacts(self) -> np.ndarray:
+        counts = np.zeros(self._sim.derived.n_slider)
+        counts[:self._sim.system.contact_count.size] = self._sim.system.contact_count
+        return counts
 
     @cached_property
     def _series(self) -> dict:

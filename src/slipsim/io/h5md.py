@@ -6,7 +6,8 @@ Layout (https://www.nongnu.org/h5md/h5md.html)::
     /observables/<name>/         step, time, value   -- every name in SERIES
     /observables/bottom/<name>/  step, time, value   -- every name in FIELDS, (frame, ny, nx[, 3])
     /particles/slider/box        dimension=3, boundary=[none, none, none]
-    /particles/slider/{position,velocity}/  step, time, value  (frame, n_slider, 3)
+    /particles/slider/{position,velocity,force}/  step, time, value  (frame, n_slider, 3)
+    /particles/slider/contacts/  step, time, value  (frame, n_slider)
     /particles/base/box, /particles/base/position (n_base, 3), time independent
     /parameters                  version, seed, nx, ny, nz; config_toml, config_json; derived/
 
@@ -55,10 +56,11 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from slipsim.io.files import default_mode, write_text
 from slipsim.io.reporters import Frame, Periodic
 from slipsim.observables import FIELDS, SERIES, SNAPSHOT
 
-__all__ = ["H5MDWriter", "RUN_FILE", "CONFIG_FILE", "write_text_atomic"]
+__all__ = ["H5MDWriter", "RUN_FILE", "CONFIG_FILE"]
 
 RUN_FILE = "run.h5"
 CONFIG_FILE = "config.toml"
@@ -72,24 +74,6 @@ _TARGET_CHUNK_BYTES = 1 << 20  # ~1 MiB chunks
 _SERIES_CHUNK_FRAMES = 64
 _FIELD_CHUNK_FRAMES = 8
 _SNAPSHOT_CHUNK_FRAMES = 4
-
-
-def write_text_atomic(path: str | os.PathLike, text: str) -> None:
-    """Write ``text`` to ``path`` via a temporary file in the same directory + rename."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
 
 
 def _chunks(frame_shape: tuple[int, ...], max_frames: int) -> tuple[int, ...]:
@@ -220,10 +204,11 @@ class H5MDWriter:
     """Reporter writing an H5MD 1.1 file ``directory/run.h5`` (plus ``directory/config.toml``).
 
     Three schedules -- series (SERIES, every ``series_every``), bottom-layer fields
-    (FIELDS, every ``field_every``) and slider snapshots (positions and velocities, every
-    ``snapshot_every``) -- each fire at the multiples of their period (so at step 0);
-    ``every = 0`` switches one off.  A frame reported with ``final=True`` is recorded by
-    all three, on schedule or not; no schedule records one step twice.
+    (FIELDS, every ``field_every``) and slider snapshots (SNAPSHOT: positions, velocities,
+    forces, junction counts, every ``snapshot_every``) -- each fire at the multiples of
+    their period (so at step 0); ``every = 0`` switches one off.  A frame reported with
+    ``final=True`` is recorded by all three, on schedule or not; no schedule records one
+    step twice.
 
     Rows are buffered in memory and written and flushed in batches, at most every
     ``flush_seconds`` of wall time (sooner only when the buffer exceeds
@@ -272,11 +257,12 @@ class H5MDWriter:
         self._closed = False
         self._file: h5py.File | None = None
 
-        write_text_atomic(self.directory / CONFIG_FILE, config_toml)
+        write_text(self.directory / CONFIG_FILE, config_toml)
 
         # Build the whole file under a temporary name, switch it to SWMR, then link it.
         fd, tmp = tempfile.mkstemp(dir=self.directory, prefix=f".{RUN_FILE}.", suffix=".partial")
         os.close(fd)
+        os.chmod(tmp, default_mode())
         try:
             f = h5py.File(tmp, "w", libver=LIBVER, locking="best-effort",
                           rdcc_nbytes=32 << 20, rdcc_nslots=10007)
@@ -405,7 +391,8 @@ class H5MDWriter:
         if self._fields.wants(step, final):
             self._fields.append(step, t, frame.fields())
         if self._snaps.wants(step, final):
-            self._snaps.append(step, t, {"position": frame.positions(), "velocity": frame.velocities()})
+            self._snaps.append(step, t, {"position": frame.positions(), "velocity": frame.velocities(),
+                                         "force": frame.forces(), "contacts": frame.contacts()})
         if (
             final
             or _time.monotonic() - self._last_flush >= self.flush_seconds

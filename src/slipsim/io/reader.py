@@ -28,8 +28,9 @@ class RunData:
     """One run's output, in memory.
 
     ``series``: dims (time[, component]); ``fields``: (time, y, x[, component]) with
-    coords x, y (nominal bottom-layer positions, m), ix, iy; ``snapshots``: position and
-    velocity (time, particle, component).  Each has coords ``time`` (s) and ``step``.
+    coords x, y (nominal bottom-layer positions, m), ix, iy; ``snapshots``: position,
+    velocity and force (time, particle, component), contacts (time, particle); older runs
+    have only position and velocity.  Each has coords ``time`` (s) and ``step``.
     """
 
     path: Path
@@ -179,7 +180,8 @@ def _snapshots(f, nx, ny, nz) -> xr.Dataset:
     names = _ordered(slider, SNAPSHOT)
     step, time, vals = _read_schedule(slider, names) if names else (np.zeros(0, np.int64), np.zeros(0), {})
     data_vars = {
-        name: (("time", "particle", "component"), v, {"unit": unit, "description": _description(name, SNAPSHOT)})
+        name: (("time", "particle", "component")[:v.ndim], v,
+               {"unit": unit, "description": _description(name, SNAPSHOT)})
         for name, (v, unit) in vals.items()
     }
     n = nx * ny * nz

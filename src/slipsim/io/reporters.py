@@ -52,6 +52,12 @@ class Frame(Protocol):
     def velocities(self) -> np.ndarray:
         """(n_slider, 3) slider velocities."""
 
+    def forces(self) -> np.ndarray:
+        """(n_slider, 3) total force on each slider particle."""
+
+    def contacts(self) -> np.ndarray:
+        """(n_slider,) number of base junctions of each particle (0 above the bottom layer)."""
+
 
 @runtime_checkable
 class Reporter(Protocol):

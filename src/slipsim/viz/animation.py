@@ -1,0 +1,192 @@
+"""Animations: ``animate(run, out=None, view="bottom", field=None, fps=15, ...) -> Path``.
+
+Views:
+
+- ``bottom`` — the bottom-layer map of ``field`` (a key of :data:`slipsim.viz.names.BOTTOM`,
+  default ``speed``) over the field frames, with the v_cm,x trace and a cursor;
+- ``3d`` — the slider on the base (:mod:`slipsim.viz.snapshot3d`) over the snapshots,
+  coloured by ``field`` (a key of :data:`slipsim.viz.names.PARTICLE`, default ``speed``);
+- ``spacetime`` — the width-averaged space–time diagram of ``field`` (default
+  ``slip_velocity``) with a cursor at t, beside the bottom-layer map at t.
+
+The colour scale is fixed over all frames shown, and every frame carries its time stamp.
+``format``: ``mp4`` (H.264 through imageio-ffmpeg), ``gif`` (Pillow), or ``auto`` (mp4
+where imageio-ffmpeg is installed, else gif).  ``every``: use every n-th frame;
+``window=(t0, t1)``: only the frames in that span (s).  ``progress``: a callable taking the
+number of frames drawn (e.g. :class:`slipsim.io.progress.Count`).  Written to a temporary
+file and renamed.  ``frames(run, view, every, window)`` tells which frames are drawn.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from slipsim.errors import ConfigError
+from slipsim.viz.data import bottom_field, color_limits, require_frames, time_window
+from slipsim.io.files import replacing
+from slipsim.viz.names import ANIMATION_FORMATS, BOTTOM, PARTICLE, VIEWS
+from slipsim.viz.style import RC, caption, label, new_figure
+
+#: 8 × 4.8 in at 100 dpi: 800 × 480 pixels, multiples of 16 as H.264 wants.
+SIZE, DPI = (8.0, 4.8), 100
+
+
+def have_ffmpeg() -> bool:
+    try:
+        import imageio_ffmpeg
+
+        imageio_ffmpeg.get_ffmpeg_exe()
+    except (ImportError, RuntimeError):
+        return False
+    return True
+
+
+def _check(view, field, fmt, fps):
+    if view not in VIEWS:
+        raise ConfigError(f"--view: must be one of {', '.join(VIEWS)} (got {view!r})")
+    allowed = PARTICLE if view == "3d" else BOTTOM
+    field = field or VIEWS[view]
+    if field not in allowed:
+        raise ConfigError(f"--field: for --view {view} must be one of {', '.join(allowed)} "
+                          f"(got {field!r})")
+    if fmt not in ANIMATION_FORMATS:
+        raise ConfigError(f"--format: must be one of {', '.join(ANIMATION_FORMATS)} (got {fmt!r})")
+    if not fps > 0:
+        raise ConfigError(f"--fps: must be > 0 (got {fps})")
+    if fmt == "auto":
+        fmt = "mp4" if have_ffmpeg() else "gif"
+    elif fmt == "mp4" and not have_ffmpeg():
+        raise ConfigError("--format: mp4 needs the imageio-ffmpeg package (pip install "
+                          "imageio-ffmpeg); use --format gif")
+    return field, fmt
+
+
+def _bottom_scene(fig, run, field, times, chosen):
+    from slipsim.viz.fields import draw_map
+    from slipsim.viz.timeseries import x_component
+
+    da = bottom_field(run, field)
+    lim = color_limits(da.values[chosen], BOTTOM[field][2])
+    ax_map, ax_v = fig.subplots(1, 2, width_ratios=(1.0, 1.0))
+    im = draw_map(ax_map, run, da.values[chosen[0]], field, lim)
+    ds = run.series
+    ax_v.plot(ds.time, x_component(ds, "com_velocity"), color="C0")
+    ax_v.set_xlabel(label("t", "s"))
+    ax_v.set_ylabel(label("v_cm,x", "m/s"))
+    cursor = ax_v.axvline(times[0], color="C3")
+
+    def update(i):
+        im.set_data(da.values[i])
+        cursor.set_xdata([times[i]])
+
+    return update
+
+
+def _spacetime_scene(fig, run, field, times, chosen):
+    from slipsim.viz.fields import draw_map
+    from slipsim.viz.spacetime_diagram import draw_profile, profile
+
+    da = bottom_field(run, field)
+    lim = color_limits(da.values[chosen], BOTTOM[field][2])
+    ax_st, ax_map = fig.subplots(1, 2)
+    st = profile(run, field, None)
+    draw_profile(ax_st, st, field, lim)
+    ax_st.set_title("mean across the width")
+    cursor = ax_st.axvline(times[0], color="k")
+    im = draw_map(ax_map, run, da.values[chosen[0]], field, lim)
+
+    def update(i):
+        im.set_data(da.values[i])
+        cursor.set_xdata([times[i]])
+
+    return update
+
+
+def _scene_3d(fig, run, field, times, chosen):
+    from slipsim.viz.data import particle_field
+    from slipsim.viz.fields import MM
+    from slipsim.viz.snapshot3d import draw_snapshot
+
+    ax = fig.add_subplot(projection="3d")
+    ax.view_init(elev=22, azim=-60)
+    values = particle_field(run, field)
+    sc = draw_snapshot(ax, run, chosen[0], field, color_limits(values[chosen], PARTICLE[field][2]))
+    pos = run.snapshots.position.values * MM
+
+    def update(i):
+        sc._offsets3d = tuple(pos[i].T)  # mplot3d has no public setter for 3-D offsets
+        sc.set_array(values[i])
+
+    return update
+
+
+def frames(run, view, every=1, window=None):
+    """(frame times, indices of the frames drawn) of ``view``: every ``every``-th, in ``window``."""
+    if every < 1:
+        raise ConfigError(f"--every: must be ≥ 1 (got {every})")
+    ds = run.snapshots if view == "3d" else run.fields
+    what, setting = ("snapshot", "output.snapshot_every") if view == "3d" else \
+        ("bottom-layer field", "output.field_every")
+    require_frames(ds, what, setting)
+    times = ds.time.values
+    chosen = np.arange(0, len(times), every)
+    if window is not None:
+        inside = time_window(ds, window).time.values
+        chosen = chosen[np.isin(times[chosen], inside)]
+        if chosen.size == 0:
+            raise ConfigError(f"--window: --every {every} leaves no frame in it")
+    return times, chosen
+
+
+def _writer(path, fmt, fps):
+    if fmt == "mp4":
+        import imageio.v2 as imageio
+
+        return imageio.get_writer(path, format="FFMPEG", fps=fps, codec="libx264",
+                                  pixelformat="yuv420p", macro_block_size=16)
+    return _GifWriter(path, fps)
+
+
+class _GifWriter:
+    """Collects frames and writes one looping GIF with Pillow at close."""
+
+    def __init__(self, path, fps):
+        self.path, self.duration, self.frames = path, 1000.0 / fps, []
+
+    def append_data(self, rgb):
+        from PIL import Image
+
+        self.frames.append(Image.fromarray(rgb).quantize(colors=255))
+
+    def close(self):
+        if self.frames:
+            self.frames[0].save(self.path, format="GIF", save_all=True, append_images=self.frames[1:],
+                                duration=self.duration, loop=0)
+
+
+def animate(run, out=None, view="bottom", field=None, fps=15, format="auto", every=1,
+            window=None, progress=None) -> Path:
+    import matplotlib
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    field, fmt = _check(view, field, format, fps)
+    times, chosen = frames(run, view, every, window)
+    out = Path(out) if out is not None else run.directory / "figures" / f"{view}_{field}.{fmt}"
+    scene = {"bottom": _bottom_scene, "spacetime": _spacetime_scene, "3d": _scene_3d}[view]
+    with matplotlib.rc_context(RC), replacing(out) as tmp:
+        fig = new_figure(*SIZE)
+        canvas = FigureCanvasAgg(fig)
+        update = scene(fig, run, field, times, chosen)
+        stamp = fig.suptitle("")
+        caption(fig, run, "colour scale fixed over all frames shown")
+        writer = _writer(tmp, fmt, fps)
+        for n, i in enumerate(chosen):
+            update(i)
+            stamp.set_text(f"t = {times[i]:.6f} s   ({view}: {field})")
+            canvas.draw()
+            writer.append_data(np.asarray(canvas.buffer_rgba())[..., :3].copy())
+            if progress is not None:
+                progress(n + 1)
+        writer.close()
+    return out

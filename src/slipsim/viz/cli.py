@@ -1,0 +1,204 @@
+"""Arguments and actions of ``slipsim export-vtk``, ``plot``, ``animate`` and ``report``.
+
+Registered as rows of :data:`slipsim.cli.COMMANDS`; everything heavy is imported when a
+command runs.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from slipsim.errors import ConfigError
+
+#: ``slipsim plot --figure`` names, in the order they are drawn by default.
+FIGURES = ("velocity", "forces", "position", "energies", "contacts", "system", "displacement",
+           "normal-force", "spacetime", "snapshot")
+
+
+def add_run_argument(p: argparse.ArgumentParser) -> None:
+    p.add_argument("run", metavar="RUN", help="run directory (or its run.h5)")
+
+
+def load(path):
+    from slipsim.io.reader import open_run
+
+    try:
+        return open_run(path)
+    except FileNotFoundError as exc:
+        raise ConfigError(f"RUN: {exc}") from None
+    except OSError as exc:
+        raise ConfigError(f"RUN: cannot read {path}: {exc}") from None
+
+
+def _progress(what, total, quiet):
+    from slipsim.io.progress import Count
+
+    return None if quiet else Count(what, total)
+
+
+def _quiet(p):
+    p.add_argument("--quiet", action="store_true", help="no progress display")
+
+
+def _window(p, name, what):
+    p.add_argument(name, nargs=2, type=float, metavar=("T0", "T1"), default=None, help=what)
+
+
+# ----------------------------------------------------------------------------- export-vtk
+
+
+def add_export_vtk_arguments(p: argparse.ArgumentParser) -> None:
+    add_run_argument(p)
+    p.add_argument("--out", metavar="DIR", help="output directory (default RUN/vtk)")
+    _quiet(p)
+
+
+def run_export_vtk(args) -> int:
+    from slipsim.viz.vtk import export_vtk
+
+    run = load(args.run)
+    progress = _progress("files", run.snapshots.sizes.get("time", 0), args.quiet)
+    path = export_vtk(run, args.out, progress)
+    if progress is not None:
+        progress.close()
+    print(f"wrote {run.snapshots.sizes['time']} snapshots to {path.parent} (open {path} in ParaView)")
+    return 0
+
+
+# ----------------------------------------------------------------------------- plot
+
+
+def add_plot_arguments(p: argparse.ArgumentParser) -> None:
+    from slipsim.viz.names import PARTICLE
+    from slipsim.viz.style import FORMATS
+
+    add_run_argument(p)
+    p.add_argument("--figure", action="append", choices=FIGURES, metavar="NAME",
+                   help=f"figure to draw, repeatable: {', '.join(FIGURES)} (default: all)")
+    p.add_argument("--at", action="append", type=float, metavar="T",
+                   help="time (s) for 'system' and 'snapshot', repeatable; snapped to the nearest "
+                        "recorded frame (default: four times spread over the run; the last snapshot)")
+    _window(p, "--window", "restrict time series, profiles and space-time diagrams to T0..T1 (s)")
+    _window(p, "--zoom", "add a magnified panel of T0..T1 (s) to the velocity figure")
+    p.add_argument("--field", default="speed", choices=list(PARTICLE), metavar="NAME",
+                   help=f"colouring of the 3-D snapshot: {', '.join(PARTICLE)} (default speed)")
+    p.add_argument("--per-frame", action="store_true",
+                   help="scale the colours of each 'system' figure to its own frame (labelled)")
+    p.add_argument("--format", default="png", choices=FORMATS, help="file format (default png)")
+    p.add_argument("--dpi", type=int, default=150, help="resolution of png files (default 150)")
+    p.add_argument("--out", metavar="DIR", help="output directory (default RUN/figures)")
+    _quiet(p)
+
+
+def _draw(name, run, args):
+    """[(file stem, Figure)] of figure ``name``."""
+    from slipsim import viz
+    from slipsim.viz.data import default_times, frames_at
+
+    w = args.window
+    if name == "system":
+        times = run.fields.time.values
+        wanted = args.at if args.at is not None else default_times(times)
+        figs = viz.system_at(run, wanted, per_frame=args.per_frame)
+        return [(f"system_t{times[i]:.6f}", f) for i, f in zip(frames_at(times, wanted), figs)]
+    if name == "snapshot":
+        times = run.snapshots.time.values
+        idx = frames_at(times, args.at) if args.at is not None else [len(times) - 1]
+        return [(f"snapshot_{args.field}_t{times[i]:.6f}", viz.snapshot(run, times[i], args.field))
+                for i in idx]
+    if name == "velocity":
+        return [(name, viz.velocity(run, w, args.zoom))]
+    draw = {"forces": viz.forces, "position": viz.position, "energies": viz.energies,
+            "contacts": viz.contacts, "displacement": viz.displacement_profiles,
+            "normal-force": viz.normal_force}.get(name)
+    if draw is not None:
+        return [(name, draw(run, w))]
+    return [(name, viz.spacetime(run, window=w))]
+
+
+#: What each figure needs: (dataset attribute of RunData, what to call it).
+_NEEDS = {"system": "fields", "displacement": "fields", "normal-force": "fields",
+          "spacetime": "fields", "snapshot": "snapshots"}
+
+
+def run_plot(args) -> int:
+    from pathlib import Path
+
+    from slipsim.viz.style import save
+
+    if args.dpi < 10:
+        raise ConfigError(f"--dpi: must be ≥ 10 (got {args.dpi})")
+    run = load(args.run)
+    names = args.figure or list(FIGURES)
+    if not args.figure:  # by default, skip what the run did not record
+        for name in list(names):
+            need = _NEEDS.get(name, "series")
+            if getattr(run, need).sizes.get("time", 0) == 0:
+                print(f"note: skipping '{name}': the run has no {need} frames", file=sys.stderr)
+                names.remove(name)
+    out = Path(args.out) if args.out else run.directory / "figures"
+    progress = _progress("figures", len(names), args.quiet)
+    written = []
+    for n, name in enumerate(names):
+        for stem, fig in _draw(name, run, args):
+            written.append(save(fig, out / stem, args.format, args.dpi))
+        if progress is not None:
+            progress(n + 1)
+    if progress is not None:
+        progress.close()
+    for path in written:
+        print(path)
+    return 0
+
+
+# ----------------------------------------------------------------------------- animate
+
+
+def add_animate_arguments(p: argparse.ArgumentParser) -> None:
+    from slipsim.viz.names import ANIMATION_FORMATS, BOTTOM, PARTICLE, VIEWS
+
+    add_run_argument(p)
+    p.add_argument("--view", default="bottom", choices=list(VIEWS),
+                   help="bottom-layer map, 3-D slider, or space-time diagram (default bottom)")
+    p.add_argument("--field", metavar="NAME",
+                   help=f"quantity shown (bottom, spacetime: {', '.join(BOTTOM)}; "
+                        f"3d: {', '.join(PARTICLE)}; default: speed, slip_velocity for spacetime)")
+    p.add_argument("--fps", type=float, default=15.0, help="frames per second (default 15)")
+    p.add_argument("--every", type=int, default=1, metavar="N", help="use every N-th frame")
+    p.add_argument("--format", default="auto", choices=ANIMATION_FORMATS,
+                   help="mp4 (needs imageio-ffmpeg), gif, or auto: mp4 where possible")
+    _window(p, "--window", "only the frames in T0..T1 (s); the colour scale spans them")
+    p.add_argument("--out", metavar="FILE", help="output file (default RUN/figures/VIEW_FIELD.EXT)")
+    _quiet(p)
+
+
+def run_animate(args) -> int:
+    from slipsim.viz.animation import animate, frames
+
+    run = load(args.run)
+    progress = _progress("frames", len(frames(run, args.view, args.every, args.window)[1]),
+                         args.quiet)
+    path = animate(run, args.out, args.view, args.field, args.fps, args.format, args.every,
+                   args.window, progress)
+    if progress is not None:
+        progress.close()
+    print(path)
+    return 0
+
+
+# ----------------------------------------------------------------------------- report
+
+
+def add_report_arguments(p: argparse.ArgumentParser) -> None:
+    add_run_argument(p)
+    p.add_argument("--out", metavar="FILE", help="output file (default RUN/report.html)")
+    p.add_argument("--max-frames", type=int, default=300, metavar="N",
+                   help="field frames embedded in the explorer, evenly spaced (default 300)")
+    _window(p, "--window", "explorer frames only from T0..T1 (s); its colour scales span them")
+
+
+def run_report(args) -> int:
+    from slipsim.viz.html_report import report
+
+    print(report(load(args.run), args.out, args.max_frames, args.window))
+    return 0

@@ -1,0 +1,133 @@
+"""What the figures show, derived from a :class:`~slipsim.io.reader.RunData` (no plotting).
+
+- ``bottom_field(run, name)`` — a bottom-layer field as (time, y, x), also the derived
+  ``slip_velocity`` (x-velocity of each bottom particle);
+- ``particle_field(run, name)`` — a per-particle snapshot quantity as (time, particle):
+  ``speed``, ``vx``, ``vz``, ``force`` (|F|), ``fx``, ``fz``, ``contacts``, ``displacement``
+  (|u| since the first snapshot), ``height`` (z), ``class``;
+- ``particle_class(nx, ny, nz)`` — each particle's class, codes in :data:`slipsim.viz.names.CLASSES`;
+- ``frames_at(coord, times, what)`` — indices of the frames nearest to ``times``;
+- ``time_window(ds, window)`` — the frames of ``ds`` inside ``(t0, t1)``;
+- ``color_limits(values, signed)`` — fixed colour limits over every frame given.
+"""
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from slipsim.errors import ConfigError
+from slipsim.viz.names import BOTTOM, PARTICLE
+
+
+def require_frames(ds: xr.Dataset, what: str, setting: str) -> None:
+    if ds.sizes.get("time", 0) == 0:
+        raise ConfigError(f"run has no {what} frames ({setting} = 0, or killed before the first "
+                          "flush)")
+
+
+def _unknown(kind: str, name: str, allowed) -> ConfigError:
+    return ConfigError(f"{kind}: must be one of {', '.join(allowed)} (got {name!r})")
+
+
+def bottom_field(run, name: str) -> xr.DataArray:
+    """The bottom-layer field ``name`` (a key of ``BOTTOM``) as (time, y, x)."""
+    if name not in BOTTOM:
+        raise _unknown("field", name, BOTTOM)
+    require_frames(run.fields, "bottom-layer field", "output.field_every")
+    if name == "slip_velocity":
+        out = run.fields["velocity"].sel(component="x", drop=True)
+    else:
+        out = run.fields[name]
+    return out.assign_attrs(unit=BOTTOM[name][1], long_name=BOTTOM[name][0])
+
+
+def particle_class(nx: int, ny: int, nz: int) -> np.ndarray:
+    """Class code (see ``CLASSES``) of every particle, index ``ix + nx·iy + nx·ny·iz``."""
+    iz, iy, ix = (a.ravel() for a in np.meshgrid(np.arange(nz), np.arange(ny), np.arange(nx),
+                                                 indexing="ij"))
+    outer = (ix == nx - 1) | (iy == 0) | (iy == ny - 1) | (iz == nz - 1)
+    return np.select([iz == 0, ix == 0, outer], [0, 1, 2], default=3)
+
+
+def _norm(v: np.ndarray) -> np.ndarray:
+    return np.sqrt((v * v).sum(axis=-1))
+
+
+def particle_field(run, name: str) -> np.ndarray:
+    """The per-particle quantity ``name`` (a key of ``PARTICLE``), shape (time, particle)."""
+    if name not in PARTICLE:
+        raise _unknown("field", name, PARTICLE)
+    snaps = run.snapshots
+    require_frames(snaps, "snapshot", "output.snapshot_every")
+    nt = snaps.sizes["time"]
+    pos = snaps["position"].values
+    if name == "class":
+        return np.broadcast_to(particle_class(*run.shape), (nt, pos.shape[1])).astype(float)
+    if name in ("height", "displacement"):
+        return pos[..., 2] if name == "height" else _norm(pos - pos[:1])
+    source = {"speed": "velocity", "vx": "velocity", "vz": "velocity",
+              "force": "force", "fx": "force", "fz": "force", "contacts": "contacts"}[name]
+    if source not in snaps:
+        raise ConfigError(f"field: {name!r} is not recorded in this run's snapshots "
+                          f"(it has {', '.join(snaps.data_vars)})")
+    v = snaps[source].values
+    if name in ("speed", "force"):
+        return _norm(v)
+    if name == "contacts":
+        return v
+    return v[..., "xyz".index(name[1])]
+
+
+def frames_at(times_coord, times, what: str = "--at") -> list[int]:
+    """Indices of the frames nearest to each of ``times`` (s); ``what`` names the option."""
+    t = np.asarray(times_coord, dtype=float)
+    if t.size == 0:
+        raise ConfigError(f"{what}: the run has no frames to choose from")
+    out = []
+    for want in times:
+        if not (t[0] - 1e-12 <= want <= t[-1] + 1e-12):
+            raise ConfigError(f"{what}: must be within the recorded times "
+                              f"[{t[0]:.6g}, {t[-1]:.6g}] s (got {want:g})")
+        out.append(int(np.abs(t - want).argmin()))
+    return out
+
+
+def default_times(times_coord, n: int = 4) -> list[float]:
+    """``n`` recorded times spread over the run (the last frame included)."""
+    t = np.asarray(times_coord, dtype=float)
+    if t.size == 0:
+        return []
+    idx = np.unique(np.linspace(0, t.size - 1, n + 1)[1:].round().astype(int))
+    return [float(t[i]) for i in idx]
+
+
+def time_window(ds: xr.Dataset, window=None) -> xr.Dataset:
+    """The frames of ``ds`` with ``t0 <= time <= t1`` (``window`` None: all)."""
+    if window is None:
+        return ds
+    t0, t1 = (float(w) for w in window)
+    if not t1 > t0:
+        raise ConfigError(f"--window: must be T0 T1 with T1 > T0 (got {t0:g} {t1:g})")
+    out = ds.sel(time=slice(t0, t1))
+    if out.sizes.get("time", 0) == 0:
+        t = ds["time"].values
+        span = f"[{t[0]:.6g}, {t[-1]:.6g}] s" if t.size else "none"
+        raise ConfigError(f"--window: no recorded frames in [{t0:g}, {t1:g}] s (recorded: {span})")
+    return out
+
+
+def color_limits(values, signed: bool = False) -> tuple[float, float]:
+    """Fixed colour limits over every frame of ``values``; symmetric about 0 when ``signed``."""
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        return 0.0, 1.0
+    lo, hi = float(v.min()), float(v.max())
+    if signed:
+        m = max(abs(lo), abs(hi)) or 1.0
+        return -m, m
+    if hi <= lo:  # a constant field still needs a colour scale
+        pad = abs(lo) * 0.05 or 1.0
+        return lo - pad, hi + pad
+    return lo, hi
+
