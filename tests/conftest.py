@@ -1,10 +1,22 @@
 """Shared helpers: small configurations built from the defaults plus overrides."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
 from slipsim.model.parameters import load_config
+
+
+def bar_wave_speed_2x2(d):
+    """Long-wave speed of a free 2×2 bar along x: per layer, uniaxial strain ε with the
+    lateral strain relaxed (ε_t = −k2 ε/(k1 + 2k2)) stores E = ½ K (l0 ε)² with
+    K = 4k1 + 4k2 (1 + e)² + 4 (k1 + k2) e², e = ε_t/ε; four particles per layer."""
+    k1, k2 = d.k1, d.k2
+    e = -k2 / (k1 + 2 * k2)
+    stiffness = 4 * k1 + 4 * k2 * (1 + e) ** 2 + 4 * (k1 + k2) * e ** 2
+    return d.l0 * math.sqrt(stiffness / (4 * d.m0))
 
 
 def make_config(*overrides, source=None):

@@ -132,6 +132,54 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return run_bench(args)
 
 
+# ----------------------------------------------------------------------------
+# analyze, study (slipsim.analysis, slipsim.studies)
+
+
+def _add_analyze_arguments(p: argparse.ArgumentParser) -> None:
+    from slipsim.analysis.cli import add_arguments
+
+    add_arguments(p)
+
+
+def _cmd_analyze(args: argparse.Namespace) -> int:
+    from slipsim.analysis.cli import run as run_analyze
+
+    return run_analyze(args)
+
+
+def _add_study_arguments(p: argparse.ArgumentParser) -> None:
+    from slipsim.studies.cli import add_arguments
+
+    add_arguments(p)
+
+
+def _cmd_study(args: argparse.Namespace) -> int:
+    from slipsim.studies.cli import run as run_study
+
+    return run_study(args)
+
+
+# ----------------------------------------------------------------------------
+# export-vtk, plot, animate, report (slipsim.viz)
+
+
+def _viz(name: str) -> tuple[Callable, Callable]:
+    """``add_<name>_arguments`` and ``run_<name>`` of :mod:`slipsim.viz.cli`, imported when used."""
+
+    def add_arguments(p: argparse.ArgumentParser) -> None:
+        from slipsim.viz import cli
+
+        getattr(cli, f"add_{name}_arguments")(p)
+
+    def run(args: argparse.Namespace) -> int:
+        from slipsim.viz import cli
+
+        return getattr(cli, f"run_{name}")(args)
+
+    return add_arguments, run
+
+
 #: Subcommand table: name -> (help, add_arguments, run).
 COMMANDS: dict[str, Command] = {
     "info": Command("print the derived parameters and calibration warnings",
@@ -139,6 +187,17 @@ COMMANDS: dict[str, Command] = {
     "run": Command("run a simulation into an output directory", _add_run_arguments, _cmd_run),
     "bench": Command("measure throughput, compile time, memory and output cost (optionally vs LAMMPS)",
                      _add_bench_arguments, _cmd_bench),
+    "analyze": Command("measure friction, steady state, cycles, spectra, slip events and fronts of a run",
+                       _add_analyze_arguments, _cmd_analyze),
+    "study": Command("reproduce a study of the thesis (steady: chapter 8, onset: chapter 9)",
+                     _add_study_arguments, _cmd_study),
+    "export-vtk": Command("write the snapshots as a ParaView time series (RUN/vtk/slider.pvd)",
+                          *_viz("export_vtk")),
+    "plot": Command("draw the figures of a run into RUN/figures", *_viz("plot")),
+    "animate": Command("render an animation of a run (MP4, or GIF without ffmpeg)",
+                       *_viz("animate")),
+    "report": Command("write RUN/report.html: parameters, figures, an interactive field explorer",
+                      *_viz("report")),
 }
 
 

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import Recorder, make_config
+from conftest import Recorder, bar_wave_speed_2x2, make_config
 from slipsim.engine.simulation import Simulation
 from slipsim.model.derived import derive
 
@@ -118,16 +118,6 @@ def test_damped_energy_budget_closes():
     coarse, fine = residual(5), residual(10)
     assert coarse < 5e-3
     assert fine < coarse / 2     # at least first order in dt
-
-
-def bar_wave_speed_2x2(d):
-    """Long-wave speed of a free 2×2 bar along x: per layer, uniaxial strain ε with the
-    lateral strain relaxed (ε_t = −k2 ε/(k1 + 2k2)) stores E = ½ K (l0 ε)² with
-    K = 4k1 + 4k2 (1 + e)² + 4 (k1 + k2) e², e = ε_t/ε; four particles per layer."""
-    k1, k2 = d.k1, d.k2
-    e = -k2 / (k1 + 2 * k2)
-    stiffness = 4 * k1 + 4 * k2 * (1 + e) ** 2 + 4 * (k1 + k2) * e ** 2
-    return d.l0 * math.sqrt(stiffness / (4 * d.m0))
 
 
 @pytest.mark.slow

@@ -5,6 +5,7 @@ recomputing them, so a correction to a formula lands everywhere at once.
 """
 from __future__ import annotations
 
+import cmath
 import math
 from dataclasses import dataclass, fields
 from typing import TYPE_CHECKING, ClassVar
@@ -12,7 +13,7 @@ from typing import TYPE_CHECKING, ClassVar
 if TYPE_CHECKING:
     from slipsim.model.parameters import SimulationConfig
 
-__all__ = ["Derived", "derive", "calibration_warnings"]
+__all__ = ["Derived", "derive", "calibration_warnings", "rayleigh_speed"]
 
 
 @dataclass(frozen=True)
@@ -42,6 +43,7 @@ class Derived:
     gravity_max: float
     c_L: float
     c_T: float
+    c_R: float
     nx: int
     ny: int
     nz: int
@@ -62,7 +64,7 @@ class Derived:
         "tau": "s", "dt": "s", "omega_max": "rad/s", "omega_max_dt": "1",
         "gamma_max": "1/s", "dt_stable": "s",
         "vw": "m/s", "g": "m/s^2", "compression": "1", "gravity_max": "m/s^2",
-        "c_L": "m/s", "c_T": "m/s",
+        "c_L": "m/s", "c_T": "m/s", "c_R": "m/s",
         "nx": "1", "ny": "1", "nz": "1", "n_slider": "1", "n_bottom": "1",
         "base_nx": "1", "base_ny": "1", "n_base": "1", "steps": "1", "settle_steps": "1",
         "mass_total": "kg", "weight": "N",
@@ -145,11 +147,49 @@ def derive(cfg: "SimulationConfig") -> Derived:
         vw=cfg.piston.velocity if cfg.piston.enabled else 0.0,
         g=g, compression=compression, gravity_max=gravity_max,
         c_L=l0 * math.sqrt((k1 + 2.0 * k2) / m0), c_T=l0 * math.sqrt(k2 / m0),
+        c_R=rayleigh_speed(k1, k2, l0, m0),
         nx=nx, ny=ny, nz=nz, n_slider=n_slider, n_bottom=nx * ny,
         base_nx=base_nx, base_ny=base_ny, n_base=base_nx * base_ny,
         steps=steps, settle_steps=round(cfg.run.settle_time / dt),
         mass_total=mass_total, weight=mass_total * g,
     )
+
+
+def _rayleigh_determinant(x: float, c11: float, c12: float) -> float:
+    """Boundary determinant of a sagittal surface wave on a cubic (001) face along [100].
+
+    Elastic constants in units of C44, ``x = rho v^2 / C44``.  Each partial wave
+    ``exp(ik(x1 + p x3))`` with Im p > 0 has p² from the Christoffel equations; the
+    free surface needs sigma_33 = sigma_13 = 0.  For 0 < x < 1 the determinant is
+    purely imaginary, so its imaginary part changes sign at the Rayleigh speed.
+    """
+    a, b = c11, c11 * (c11 - x) + (1.0 - x) - (1.0 + c12) ** 2
+    root = cmath.sqrt(b * b - 4.0 * a * (c11 - x) * (1.0 - x))
+    cols = []
+    for s in ((-b + root) / (2 * a), (-b - root) / (2 * a)):
+        p = cmath.sqrt(s)
+        p = -p if p.imag < 0 else p
+        u1, u3 = (c12 + 1.0) * p, -(c11 + s - x)
+        cols.append((c12 * u1 + c11 * p * u3, p * u1 + u3))
+    return (cols[0][0] * cols[1][1] - cols[0][1] * cols[1][0]).imag
+
+
+def rayleigh_speed(k1: float, k2: float, l0: float, m0: float) -> float:
+    """Rayleigh speed c_R of the lattice's (001) face along [100] (C11, C12 = C44 below).
+
+    Bisection of :func:`_rayleigh_determinant` on (0, c_T); 0.9194 c_T when k2 = k1.
+    """
+    c11, c12 = (k1 + 2.0 * k2) / k2, 1.0
+    # bracket from the c_T end: at x -> 0 the isotropic determinant vanishes too
+    lo, hi = 0.0, 1.0 - 1e-12
+    hi_negative = _rayleigh_determinant(hi, c11, c12) < 0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if (_rayleigh_determinant(mid, c11, c12) < 0) == hi_negative:
+            hi = mid
+        else:
+            lo = mid
+    return l0 * math.sqrt(k2 / m0) * math.sqrt(0.5 * (lo + hi))
 
 
 def calibration_warnings(cfg: "SimulationConfig", d: Derived) -> list[str]:

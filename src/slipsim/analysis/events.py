@@ -1,0 +1,126 @@
+"""Slip events of the bottom layer: local slips and whether they grow into a global slip.
+
+A bottom site *slips* in a field frame when its slip rate (by default v_x) exceeds
+``threshold``.  A slip event is a run of consecutive frames in which some site slips
+(gaps of up to ``merge_frames`` quiet frames are bridged).  It nucleates where the first
+slipping sites are, and it is *global* when the sites that slipped at some moment of the
+event cover at least ``global_fraction`` of the bottom layer (Zapperi et al.'s picture:
+a local nucleus spreads until the whole interface has slipped), otherwise *local*.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from slipsim.analysis.inputs import field_of, in_window
+from slipsim.errors import ConfigError
+
+__all__ = ["slip_rate", "episodes", "SlipEvent", "slip_events", "slip_map", "check_thresholds"]
+
+RATES = ("velocity", "displacement", "contacts")
+
+
+def slip_rate(run, quantity: str = "velocity", window=None):
+    """(times, x, y, rate (time, y, x)) of a run inside ``window``: ``velocity`` x;
+    ``displacement`` x divided by the frame interval (the mean velocity since the previous
+    frame; zero in the first); or ``contacts``, the junctions each site has lost since the
+    window's first frame (detachment, in junctions: for a window that starts stuck)."""
+    if quantity not in RATES:
+        raise ConfigError(f"slip_quantity: must be one of {', '.join(RATES)} (got {quantity!r})")
+    t, x, y, v = field_of(run, quantity)
+    if quantity == "displacement":
+        dt = np.diff(t, prepend=t[0])
+        v = np.divide(v, dt[:, None, None], out=np.zeros_like(v), where=dt[:, None, None] > 0)
+    m = in_window(t, window)
+    t, v = t[m], v[m]
+    if quantity == "contacts" and t.size:
+        v = v[0] - v
+    return t, x, y, v
+
+
+def episodes(active: np.ndarray, merge_frames: int = 1) -> list[tuple[int, int]]:
+    """(first, last) frame indices of the runs of True in ``active``, bridging short gaps."""
+    idx = np.flatnonzero(active)
+    if idx.size == 0:
+        return []
+    breaks = np.flatnonzero(np.diff(idx) > merge_frames + 1)
+    starts = np.r_[idx[0], idx[breaks + 1]]
+    ends = np.r_[idx[breaks], idx[-1]]
+    return list(zip(starts.tolist(), ends.tolist()))
+
+
+def slip_map(times, rate, first: int, last: int, displacement=None) -> np.ndarray:
+    """Slip (m) of each site (y, x) during frames first..last: the recorded displacement
+    summed over those frames, or the rate integrated by the trapezoid rule."""
+    if displacement is not None:
+        return np.asarray(displacement)[first : last + 1].sum(axis=0)
+    from scipy.integrate import trapezoid
+
+    lo, hi = max(first - 1, 0), min(last + 1, len(times) - 1)
+    return trapezoid(rate[lo : hi + 1], times[lo : hi + 1], axis=0)
+
+
+@dataclass(frozen=True)
+class SlipEvent:
+    """One slip event; fractions are of the bottom sites, slips in m over the slipped sites."""
+
+    start_time: float
+    end_time: float
+    nucleation_x: float
+    nucleation_y: float
+    peak_fraction: float
+    area_fraction: float
+    global_slip: bool
+    mean_slip: float
+    max_slip: float
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def check_thresholds(threshold, global_fraction):
+    """ConfigError unless threshold > 0 and 0 < global_fraction <= 1."""
+    if threshold is None or not threshold > 0:
+        raise ConfigError(f"threshold: the slip rate threshold must be > 0 m/s (got {threshold})")
+    if not 0 < global_fraction <= 1:
+        raise ConfigError(f"global_fraction: must be in (0, 1] (got {global_fraction})")
+
+
+def slip_events(
+    times,
+    x,
+    y,
+    rate,
+    *,
+    threshold: float,
+    global_fraction: float = 0.9,
+    merge_frames: int = 1,
+    displacement=None,
+) -> list[SlipEvent]:
+    """Slip events of a slip-rate field ``rate`` (time, y, x) on sites ``x``, ``y`` (m)."""
+    check_thresholds(threshold, global_fraction)
+    t, r = np.asarray(times, dtype=np.float64), np.asarray(rate, dtype=np.float64)
+    slipping = r > threshold
+    out = []
+    for i0, i1 in episodes(slipping.any(axis=(1, 2)), merge_frames):
+        first = slipping[i0]
+        iy, ix = np.nonzero(first)
+        covered = slipping[i0 : i1 + 1].any(axis=0)
+        slip = slip_map(t, r, i0, i1, displacement)[covered]
+        area = float(covered.mean())
+        out.append(
+            SlipEvent(
+                float(t[i0]),
+                float(t[i1]),
+                float(np.mean(np.asarray(x)[ix])),
+                float(np.mean(np.asarray(y)[iy])),
+                float(slipping[i0 : i1 + 1].mean(axis=(1, 2)).max()),
+                area,
+                area >= global_fraction,
+                float(slip.mean()),
+                float(slip.max()),
+            )
+        )
+    return out

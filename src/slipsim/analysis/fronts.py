@@ -1,0 +1,206 @@
+"""Slip fronts: where slip starts, which way and how fast it runs, how far it gets.
+
+For each slip event (:mod:`slipsim.analysis.events`), the slip rate is averaged across the
+width (over y) and, separately, taken per row.  The *arrival time* of slip at a column
+is the first frame of the event at which that column's rate exceeds ``threshold``,
+interpolated linearly between that frame and the one before.  The front nucleates at
+the column reached first; from there one branch runs forward (+x, away from the piston)
+and one backward, each as far as the columns keep being reached (the arrest point, or the
+slider's edge).  A branch of at least ``min_columns`` columns is a front: a Theil–Sen
+(robust) line through its arrival times gives the slowness dt/dx with a 68 % confidence
+interval, and speed = 1/slowness (fitting time against position keeps fronts that cross
+within one frame finite: their slowness is compatible with 0, and only a lower bound of
+the speed is reported).  The type compares the speed with the lattice's wave speeds.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from slipsim.analysis.events import check_thresholds, episodes, slip_map
+
+__all__ = [
+    "arrival_times",
+    "fit_arrivals",
+    "FrontFit",
+    "classify_speed",
+    "Front",
+    "detect_fronts",
+    "FRONT_TYPES",
+]
+
+#: Front types, slowest first, with the speed range that defines each.
+FRONT_TYPES = {
+    "slow": "v < slow_fraction * c_R (Rubinstein et al. 2004: about a tenth of c_R and below)",
+    "sub-Rayleigh": "slow_fraction * c_R <= v < c_R",
+    "sub-shear": "c_R <= v < c_T",
+    "intersonic": "c_T <= v < c_L (supershear)",
+    "supersonic": "v >= c_L",
+}
+
+
+def arrival_times(times, signal, threshold: float) -> np.ndarray:
+    """First time each column of ``signal`` (time, n) exceeds ``threshold``, linearly
+    interpolated from the frame before; NaN where it never does (or does at frame 0)."""
+    t, s = np.asarray(times, dtype=np.float64), np.asarray(signal, dtype=np.float64)
+    above = s > threshold
+    out = np.full(s.shape[1], np.nan)
+    for j in np.flatnonzero(above.any(axis=0)):
+        k = int(np.argmax(above[:, j]))
+        if k == 0:
+            out[j] = t[0]
+            continue
+        a, b = s[k - 1, j], s[k, j]
+        frac = (threshold - a) / (b - a) if b > a else 1.0
+        out[j] = t[k - 1] + frac * (t[k] - t[k - 1])
+    return out
+
+
+@dataclass(frozen=True)
+class FrontFit:
+    """Speed (m/s, None when unresolved) with uncertainty; ``speed_min`` is the lower bound
+    the frame rate resolves; slowness in s/m with its 68 % interval."""
+
+    speed: float | None
+    speed_uncertainty: float | None
+    speed_min: float
+    slowness: float
+    slowness_interval: tuple[float, float]
+
+
+def fit_arrivals(positions, arrivals, frame_interval: float = 0.0) -> FrontFit:
+    """Theil–Sen fit of arrival time against position along the front's direction.
+
+    The speed is resolved when the slowness interval excludes 0 and the arrivals span at
+    least two frame intervals (interpolated arrival times within one or two frames carry no
+    speed); otherwise only ``speed_min`` = distance / max(span, frame interval) is given.
+    """
+    from scipy.stats import theilslopes
+
+    x, t = np.abs(np.asarray(positions, float) - positions[0]), np.asarray(arrivals, float)
+    slow, _, lo, hi = theilslopes(t, x, alpha=0.68)
+    duration = max(float(np.ptp(t)), frame_interval)
+    speed_min = float(x.max()) / duration if duration > 0 else math.inf
+    if lo <= 0 or np.ptp(t) < 2 * frame_interval:
+        return FrontFit(None, None, speed_min, float(slow), (float(lo), float(hi)))
+    speed = 1.0 / slow
+    return FrontFit(
+        float(speed), float(0.5 * (1.0 / lo - 1.0 / hi)), float(1.0 / hi), float(slow), (float(lo), float(hi))
+    )
+
+
+def classify_speed(
+    speed: float | None, c_L: float, c_T: float, c_R: float, *, slow_fraction: float = 0.1
+) -> str:
+    """Type of a front of ``speed`` (see :data:`FRONT_TYPES`); ``unresolved`` for None."""
+    if speed is None:
+        return "unresolved"
+    for name, limit in (
+        ("slow", slow_fraction * c_R),
+        ("sub-Rayleigh", c_R),
+        ("sub-shear", c_T),
+        ("intersonic", c_L),
+    ):
+        if speed < limit:
+            return name
+    return "supersonic"
+
+
+@dataclass(frozen=True)
+class Front:
+    """One front: ``direction`` +1 forward (+x) or -1 backward; ``extent`` (m) from nucleation
+    to the last column reached; ``whole_slider``: it reached the slider's edge (else it was
+    arrested there); ``row_speeds``: the same fit per row (None where a row gives none);
+    ``mean_slip``: slip left behind on its columns during the event (m)."""
+
+    start_time: float
+    nucleation_x: float
+    direction: int
+    speed: float | None
+    speed_uncertainty: float | None
+    speed_min: float
+    extent: float
+    whole_slider: bool
+    type: str
+    mean_slip: float
+    columns: int
+    row_speeds: list
+    event: int
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def _branch(arrivals: np.ndarray, start: int, step: int) -> list[int]:
+    cols, j = [], start
+    while 0 <= j < arrivals.size and np.isfinite(arrivals[j]):
+        cols.append(j)
+        j += step
+    return cols
+
+
+def _row_speeds(t, r, cols, threshold, x, frame) -> list:
+    speeds = []
+    for row in r.transpose(1, 0, 2):  # (y, time, x)
+        a = arrival_times(t, row[:, cols], threshold)
+        ok = np.isfinite(a)
+        speeds.append(fit_arrivals(x[cols][ok], a[ok], frame).speed if ok.sum() >= 3 else None)
+    return speeds
+
+
+def detect_fronts(
+    times,
+    x,
+    y,
+    rate,
+    *,
+    threshold: float,
+    speeds,
+    min_columns: int = 3,
+    merge_frames: int = 1,
+    displacement=None,
+    slow_fraction: float = 0.1,
+) -> list[Front]:
+    """Fronts in a slip-rate field ``rate`` (time, y, x) on columns ``x`` (m); ``speeds`` has
+    c_L, c_T, c_R (:func:`slipsim.analysis.inputs.wave_speeds`)."""
+    check_thresholds(threshold, 1.0)
+    t, r, x = np.asarray(times, float), np.asarray(rate, float), np.asarray(x, float)
+    column = r.mean(axis=1)
+    frame = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+    fronts = []
+    for n, (i0, i1) in enumerate(episodes((r > threshold).any(axis=(1, 2)), merge_frames)):
+        lo = max(i0 - 1, 0)
+        te, re = t[lo : i1 + 1], r[lo : i1 + 1]
+        arrivals = arrival_times(te, column[lo : i1 + 1], threshold)
+        if not np.isfinite(arrivals).any():
+            continue  # single sites slipped, the width average never did
+        c0 = int(np.nanargmin(arrivals))
+        slip = slip_map(t, r, i0, i1, displacement).mean(axis=0)
+        for step in (1, -1):
+            cols = _branch(arrivals, c0, step)
+            if len(cols) < min_columns:
+                continue
+            fit = fit_arrivals(x[cols], arrivals[cols], frame)
+            fronts.append(
+                Front(
+                    float(arrivals[c0]),
+                    float(x[c0]),
+                    step,
+                    fit.speed,
+                    fit.speed_uncertainty,
+                    fit.speed_min,
+                    float(abs(x[cols[-1]] - x[c0])),
+                    cols[-1] in (0, x.size - 1),
+                    classify_speed(
+                        fit.speed, speeds.c_L, speeds.c_T, speeds.c_R, slow_fraction=slow_fraction
+                    ),
+                    float(slip[cols].mean()),
+                    len(cols),
+                    _row_speeds(te, re, cols, threshold, x, frame),
+                    n,
+                )
+            )
+    return fronts

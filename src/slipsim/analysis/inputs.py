@@ -1,0 +1,130 @@
+"""Where analyses get their numbers: plain arrays, or an ``open_run`` result.
+
+Every analysis takes arrays (a signal and its times; a field ``(time, y, x)`` and its
+coordinates).  The helpers here cut the same arrays out of a :class:`~slipsim.io.reader.RunData`
+and restrict them to a time window, so that ``f(run)`` and ``f(times, signal)`` agree.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from slipsim.errors import ConfigError
+
+__all__ = [
+    "is_run",
+    "parse_window",
+    "in_window",
+    "series_of",
+    "field_of",
+    "Speeds",
+    "wave_speeds",
+    "load_start",
+    "uniform",
+]
+
+
+def is_run(obj) -> bool:
+    """True for an ``open_run`` result (duck-typed: it has series and fields datasets)."""
+    return hasattr(obj, "series") and hasattr(obj, "fields") and hasattr(obj, "derived")
+
+
+def parse_window(text: str | None) -> tuple[float, float] | None:
+    """``"T0:T1"`` (either side may be empty) → (t0, t1) in seconds; None for None."""
+    if text is None:
+        return None
+    parts = text.split(":")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        t0 = float(parts[0]) if parts[0].strip() else -math.inf
+        t1 = float(parts[1]) if parts[1].strip() else math.inf
+    except ValueError:
+        raise ConfigError(f"--window: must be T0:T1 in seconds, e.g. 1.0:3.0 (got {text!r})") from None
+    if not t0 < t1:
+        raise ConfigError(f"--window: T0 must be below T1 (got {text!r})")
+    return t0, t1
+
+
+def in_window(times: np.ndarray, window: tuple[float, float] | None) -> np.ndarray:
+    """Boolean mask of the samples inside ``window`` (all of them for None)."""
+    times = np.asarray(times, dtype=np.float64)
+    if window is None:
+        return np.ones(times.shape, dtype=bool)
+    return (times >= window[0]) & (times <= window[1])
+
+
+def uniform(times: np.ndarray, signal: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """The signal on a uniform grid of its median spacing (the final frame of a run may be
+    off-schedule); returns (times, signal, spacing)."""
+    times = np.asarray(times, dtype=np.float64)
+    signal = np.asarray(signal, dtype=np.float64)
+    if times.size < 4:
+        raise ConfigError(f"signal: needs at least 4 samples (got {times.size})")
+    dt = float(np.median(np.diff(times)))
+    if not dt > 0:
+        raise ConfigError("times: must increase")
+    grid = times[0] + dt * np.arange(int(np.floor((times[-1] - times[0]) / dt + 1e-9)) + 1)
+    if grid.size == times.size and np.allclose(grid, times, rtol=0, atol=1e-6 * dt):
+        return times, signal, dt
+    return grid, np.interp(grid, times, signal), dt
+
+
+def series_of(run, name: str, component: str = "x", window=None) -> tuple[np.ndarray, np.ndarray]:
+    """(times, values) of series ``name`` (vector series: ``component``) inside ``window``."""
+    if name not in run.series:
+        raise ConfigError(
+            f"run {run.path}: has no series {name!r} (recorded: {', '.join(run.series.data_vars)})"
+        )
+    da = run.series[name]
+    if "component" in da.dims:
+        da = da.sel(component=component)
+    t = run.series.time.values
+    m = in_window(t, window)
+    return t[m], da.values[m]
+
+
+def field_of(run, name: str, component: str = "x", window=None):
+    """(times, x, y, values (time, y, x)) of bottom-layer field ``name`` inside ``window``."""
+    if name not in run.fields:
+        raise ConfigError(
+            f"run {run.path}: has no field {name!r} (recorded: {', '.join(run.fields.data_vars) or 'none'})"
+        )
+    da = run.fields[name]
+    if "component" in da.dims:
+        da = da.sel(component=component)
+    t = run.fields.time.values
+    m = in_window(t, window)
+    return t[m], run.fields.x.values, run.fields.y.values, da.values[m]
+
+
+@dataclass(frozen=True)
+class Speeds:
+    """The lattice's own wave speeds (m/s): longitudinal, transverse, Rayleigh."""
+
+    c_L: float
+    c_T: float
+    c_R: float
+
+
+def wave_speeds(run) -> Speeds:
+    """c_L, c_T and c_R from the run's stored derived parameters (c_R recomputed from the
+    spring constants when the run predates it)."""
+    from slipsim.model.derived import rayleigh_speed
+
+    d = run.derived
+    c_r = d.get("c_R")
+    if c_r is None:
+        c_r = rayleigh_speed(d["k1"], d["k2"], d["l0"], d["m0"])
+    return Speeds(float(d["c_L"]), float(d["c_T"]), float(c_r))
+
+
+def load_start(run) -> float:
+    """When the piston starts to move: the run's ``run.settle_time`` (0 if not stored, or
+    without a piston)."""
+    if not run.config.get("piston", {}).get("enabled", True):
+        return 0.0
+    return float(run.config.get("run", {}).get("settle_time", 0.0) or 0.0)

@@ -1,0 +1,248 @@
+"""``analyze(run)``: every measurement of a run in one JSON-ready dict, and its text table."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, replace
+
+from slipsim.analysis import events as ev
+from slipsim.analysis.fronts import detect_fronts
+from slipsim.analysis.friction import kinetic_friction, static_friction
+from slipsim.analysis.inputs import field_of, load_start, series_of, wave_speeds
+from slipsim.analysis.periodicity import cycle_period
+from slipsim.analysis.spectra import dominant_frequencies, field_frequencies
+from slipsim.analysis.steady import steady_state_time
+from slipsim.errors import ConfigError
+
+__all__ = ["Parameters", "analyze", "format_table"]
+
+
+@dataclass(frozen=True)
+class Parameters:
+    """Every threshold of :func:`analyze`, with its default (docs/analysis.md explains each).
+
+    ``averaging_time`` None: ten v_cm periods of the run's second half (at most half the
+    loaded time; 5 % of it when v_cm is not periodic); ``slip_threshold`` None: 2·vw (0.01 m/s
+    without a piston), or one junction lost for ``slip_quantity = "contacts"``.
+    """
+
+    slip_factor: float = 1.0
+    averaging_time: float | None = None
+    tolerance: float = 0.2
+    min_correlation: float = 0.2
+    n_frequencies: int = 3
+    segment_time: float | None = None
+    slip_quantity: str = "velocity"
+    slip_threshold: float | None = None
+    global_fraction: float = 0.9
+    min_columns: int = 3
+    slow_fraction: float = 0.1
+
+    def __post_init__(self):
+        from slipsim.analysis.events import RATES
+
+        checks = [
+            ("slip_factor", self.slip_factor > 0, "> 0"),
+            ("averaging_time", self.averaging_time is None or self.averaging_time > 0, "> 0 s"),
+            ("tolerance", 0 < self.tolerance < 1, "in (0, 1)"),
+            ("min_correlation", 0 <= self.min_correlation < 1, "in [0, 1)"),
+            ("n_frequencies", self.n_frequencies >= 1, ">= 1"),
+            ("segment_time", self.segment_time is None or self.segment_time > 0, "> 0 s"),
+            ("slip_quantity", self.slip_quantity in RATES, f"one of {', '.join(RATES)}"),
+            ("slip_threshold", self.slip_threshold is None or self.slip_threshold > 0, "> 0"),
+            ("global_fraction", 0 < self.global_fraction <= 1, "in (0, 1]"),
+            ("min_columns", self.min_columns >= 2, ">= 2"),
+            ("slow_fraction", 0 < self.slow_fraction < 1, "in (0, 1)"),
+        ]
+        for name, ok, allowed in checks:
+            if not ok:
+                raise ConfigError(f"{name}: must be {allowed} (got {getattr(self, name)!r})")
+
+
+def _auto_averaging(run, t0: float) -> float:
+    t = run.series.time.values
+    half = 0.5 * (t[-1] - t0)
+    p = cycle_period(run, window=(t0 + half, t[-1])) if half > 0 else None
+    return min(10 * p.period, half) if p is not None else 0.1 * half  # smooth: a short window will do
+
+
+def _steady_window(run, window, static, steady):
+    """The window of the steady-sliding measurements and what it was chosen by."""
+    t_end = float(run.series.time.values[-1])
+    if window is not None:  # clipped to the run, so that an open end stays finite
+        t_first = float(run.series.time.values[0])
+        return (max(window[0], t_first), min(window[1], t_end)), "--window"
+    if steady is not None and steady.time is not None:
+        return (steady.time, t_end), "steady_state_time to the end"
+    if static is not None and static.slip_time is not None:
+        return (static.slip_time, t_end), "first global slip to the end (never steady)"
+    return (load_start(run), t_end), "piston start to the end (no global slip)"
+
+
+def _maybe(fn, *args, **kwargs):
+    """fn(...).as_dict(), or None when the window is too short for it."""
+    try:
+        out = fn(*args, **kwargs)
+    except ConfigError:
+        return None
+    return None if out is None else out.as_dict()
+
+
+def _slip_analyses(run, window, p: Parameters, speeds):
+    if not run.fields.data_vars:
+        return [], []
+    t, x, y, rate = ev.slip_rate(run, p.slip_quantity, window)
+    disp = None
+    if "displacement" in run.fields:
+        _, _, _, disp = field_of(run, "displacement", window=window)
+    threshold = p.slip_threshold
+    kw = dict(threshold=threshold, merge_frames=1, displacement=disp)
+    events = ev.slip_events(t, x, y, rate, global_fraction=p.global_fraction, **kw)
+    fronts = detect_fronts(
+        t, x, y, rate, speeds=speeds, min_columns=p.min_columns, slow_fraction=p.slow_fraction, **kw
+    )
+    return [e.as_dict() for e in events], [f.as_dict() for f in fronts]
+
+
+def analyze(run, window: tuple[float, float] | None = None, params: Parameters = Parameters()) -> dict:
+    """All measurements of ``run`` (an ``open_run`` result).  ``window`` (t0, t1) restricts
+    the steady-sliding ones (mu_kinetic, cycle periods, spectra, fronts, events); without it
+    they use steady_state_time (or the first global slip) to the end."""
+    frames = run.series.sizes.get("time", 0)
+    if frames < 8:
+        raise ConfigError(
+            f"run {run.path}: has {frames} series frames, the analysis needs at least 8 "
+            "(record more with output.series_every)"
+        )
+    vw, weight = float(run.derived["vw"]), float(run.derived["weight"])
+    t0 = load_start(run)
+    if params.slip_threshold is None:
+        default = 1.0 if params.slip_quantity == "contacts" else 2.0 * vw if vw > 0 else 0.01
+        params = replace(params, slip_threshold=default)
+    speeds = wave_speeds(run)
+    t_all = run.series.time.values
+    out: dict = {
+        "run": str(run.path),
+        "shape": list(run.shape),
+        "time": [float(t_all[0]), float(t_all[-1])],
+        "vw": vw,
+        "weight": weight,
+        "load_start": t0,
+        "wave_speeds": asdict(speeds),
+        "parameters": asdict(params),
+    }
+    if vw > 0:
+        static = static_friction(run, slip_factor=params.slip_factor)
+        averaging = params.averaging_time or _auto_averaging(run, t0)
+        steady = steady_state_time(run, averaging_time=averaging, tolerance=params.tolerance)
+    else:
+        static = steady = None
+    out["mu_static"] = static.mu_static if static else None
+    out["static_friction"] = static.as_dict() if static else None
+    out["global_slip"] = bool(static and static.global_slip)
+    out["steady_state_time"] = steady.as_dict() if steady else None
+    win, why = _steady_window(run, window, static, steady)
+    out["window"] = {"start": float(win[0]), "end": float(win[1]), "chosen_by": why}
+    out["mu_kinetic"] = _maybe(kinetic_friction, run, window=win)
+    out["mu_base"] = _mu_base(run, win)
+    out["cycle_period"] = {
+        q: _maybe(cycle_period, run, quantity=q, window=win, min_correlation=params.min_correlation)
+        for q in ("com_velocity", "contacts")
+    }
+    spec = dict(window=win, n=params.n_frequencies, segment_time=params.segment_time)
+    out["frequencies"] = {
+        "summed_normal_force": _maybe(dominant_frequencies, run, **spec),
+        "particle_normal_force": _maybe(field_frequencies, run, **spec)
+        if "normal_force" in run.fields
+        else None,
+    }
+    out["slip_events"], out["fronts"] = _slip_analyses(run, win, params, speeds)
+    return out
+
+
+def _mu_base(run, win):
+    """-<F_base,x> / <F_base,z> over the window: friction over normal force at the base."""
+    _, fx = series_of(run, "base_force", "x", window=win)
+    _, fz = series_of(run, "base_force", "z", window=win)
+    return float(-fx.mean() / fz.mean()) if fz.size and fz.mean() != 0 else None
+
+
+def _num(v, fmt=".4g", unit=""):
+    return "–" if v is None else f"{v:{fmt}}{unit}"
+
+
+def _pm(d, key="period", err="uncertainty", unit=" s"):
+    return "not periodic" if d is None else f"{d[key]:.4g} ± {d[err]:.2g}{unit}"
+
+
+def _peaks(spec):
+    if spec is None:
+        return "–"
+    return (
+        ", ".join(f"{p['frequency']:.4g} Hz" for p in spec["peaks"])
+        + f" (resolution {spec['resolution']:.3g} Hz)"
+    )
+
+
+def format_table(result: dict, max_rows: int = 10) -> str:
+    """The human-readable form of :func:`analyze`'s result."""
+    st, ss, mk = result["static_friction"], result["steady_state_time"], result["mu_kinetic"]
+    w = result["window"]
+    rows = [
+        ("run", result["run"]),
+        ("window", f"{w['start']:.4g} to {w['end']:.4g} s ({w['chosen_by']})"),
+        (
+            "mu_static",
+            "no global slip"
+            if st and not st["global_slip"]
+            else _num(result["mu_static"])
+            + (
+                f" at t = {st['peak_time']:.4g} s, slip at {st['slip_time']:.4g} s"
+                if st and st["global_slip"]
+                else ""
+            ),
+        ),
+        (
+            "mu_kinetic",
+            "–" if mk is None else f"{mk['mean']:.4g} ± {mk['std']:.2g} (std, {mk['samples']} samples)",
+        ),
+        ("mu_base", _num(result["mu_base"])),
+        (
+            "steady_state_time",
+            "–"
+            if ss is None
+            else ("never" if ss["time"] is None else f"{ss['time']:.4g} s")
+            + (f"  [{ss['criterion']}]" if ss else ""),
+        ),
+        ("cycle_period v_cm", _pm(result["cycle_period"]["com_velocity"])),
+        ("cycle_period contacts", _pm(result["cycle_period"]["contacts"])),
+        ("frequencies summed F_n", _peaks(result["frequencies"]["summed_normal_force"])),
+        ("frequencies particle F_n", _peaks(result["frequencies"]["particle_normal_force"])),
+        ("wave speeds", ", ".join(f"{k} = {v:.4g} m/s" for k, v in result["wave_speeds"].items())),
+    ]
+    evs = result["slip_events"]
+    rows.append(("slip_events", f"{len(evs)} ({sum(e['global_slip'] for e in evs)} global)"))
+    width = max(len(k) for k, _ in rows)
+    lines = [f"{k:<{width}}  {v}" for k, v in rows]
+    for e in evs[:max_rows]:
+        lines.append(
+            f"  {e['start_time']:.5g}-{e['end_time']:.5g} s  x0 = {e['nucleation_x']:.3g} m  "
+            f"area {e['area_fraction']:.0%}  {'global' if e['global_slip'] else 'local'}  "
+            f"slip {e['mean_slip']:.3g} m"
+        )
+    fronts = result["fronts"]
+    lines.append(f"{'fronts':<{width}}  {len(fronts)}")
+    for f in fronts[:max_rows]:
+        speed = (
+            f"{f['speed']:.4g} ± {f['speed_uncertainty']:.2g} m/s"
+            if f["speed"] is not None
+            else f"> {f['speed_min']:.3g} m/s"
+        )
+        lines.append(
+            f"  t = {f['start_time']:.5g} s  x0 = {f['nucleation_x']:.3g} m  "
+            f"{'forward' if f['direction'] > 0 else 'backward'}  {speed}  {f['type']}  "
+            f"extent {f['extent']:.3g} m{' (whole slider)' if f['whole_slider'] else ' (arrested)'}"
+        )
+    more = max(len(evs), len(fronts)) - max_rows
+    if more > 0:
+        lines.append(f"  ... {more} more (--json lists all)")
+    return "\n".join(lines)

@@ -1,0 +1,74 @@
+"""``slipsim study steady|onset [--out DIR] [--time T] [--no-sensitivity] [--force] [--quiet]``."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from slipsim.errors import ConfigError
+
+
+def _positive(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        v = float("nan")
+    if not v > 0:
+        raise argparse.ArgumentTypeError(f"must be a time > 0 s (got {text!r})")
+    return v
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "study",
+        choices=("steady", "onset"),
+        help="steady: thesis chapter 8 (preset thesis); onset: chapter 9 (preset onset)",
+    )
+    p.add_argument("--out", type=Path, help="output directory (default: runs/study-STUDY)")
+    p.add_argument(
+        "--time",
+        type=_positive,
+        help="simulated time of the main run in s (default: steady 5, onset the preset's 0.15)",
+    )
+    p.add_argument(
+        "--sensitivity-time",
+        type=_positive,
+        help="simulated time of each sensitivity run in s (default: steady 1, onset the preset's)",
+    )
+    p.add_argument(
+        "--no-sensitivity",
+        dest="sensitivity",
+        action="store_false",
+        help="skip the short runs with one chosen parameter changed",
+    )
+    p.add_argument("--force", action="store_true", help="rerun even where a finished run is already there")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+
+
+def run(args: argparse.Namespace) -> int:
+    out = args.out or Path("runs") / f"study-{args.study}"
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out: {out} exists and is not a directory")
+    if args.study == "steady":
+        from slipsim.studies.steady import run_study
+
+        run_study(
+            out,
+            time=args.time or 5.0,
+            sensitivity_time=args.sensitivity_time or 1.0,
+            sensitivity=args.sensitivity,
+            force=args.force,
+            quiet=args.quiet,
+        )
+    else:
+        from slipsim.studies.onset import run_study
+
+        run_study(
+            out,
+            time=args.time,
+            sensitivity_time=args.sensitivity_time,
+            sensitivity=args.sensitivity,
+            force=args.force,
+            quiet=args.quiet,
+        )
+    return 0

@@ -1,0 +1,159 @@
+"""What both studies share: run a preset, analyse it, compare with the thesis, write it down.
+
+A study writes into its output directory ``DIR``: ``DIR/run`` (the main run),
+``DIR/sensitivity/<label>`` (short runs with one parameter changed), ``DIR/study.json``
+(every number), ``DIR/table.md`` (slipsim beside the thesis, with notes) and its figures.
+A run whose directory already holds the same, finished configuration is reused.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+__all__ = [
+    "CHOSEN",
+    "Row",
+    "fmt",
+    "simulate",
+    "sweep",
+    "markdown_table",
+    "sensitivity_table",
+    "write_outputs",
+    "save_figures",
+]
+
+
+#: The baseline and one short run per value tried of the parameters the thesis does not give.
+CHOSEN = {
+    "": [],
+    "q=0.05": ["damping.q=0.05"],
+    "q=0.2": ["damping.q=0.2"],
+    "roughness=0.05": ["base.roughness=0.05"],
+    "roughness=0.1": ["base.roughness=0.1"],
+    "gravity=5e4": ["load.gravity=5e4"],
+    "gravity=1.5e5": ["load.gravity=1.5e5"],
+}
+
+
+@dataclass(frozen=True)
+class Row:
+    """One line of the comparison table: the thesis's value and slipsim's, with a note."""
+
+    quantity: str
+    thesis: str
+    slipsim: str
+    note: str
+
+
+def fmt(value, spec: str = ".3g", unit: str = "") -> str:
+    """A number for a table, '–' for None."""
+    return "–" if value is None else f"{value:{spec}}{unit}"
+
+
+def _finished(out: Path, cfg) -> object | None:
+    """open_run of ``out`` when it holds this configuration run to its last step."""
+    from slipsim.io.reader import open_run
+    from slipsim.model.derived import derive
+    from slipsim.model.parameters import config_to_dict
+
+    try:
+        old = open_run(out)
+    except (OSError, ValueError):
+        return None
+    steps = old.series.step.values
+    if (
+        old.config != json.loads(json.dumps(config_to_dict(cfg)))
+        or not steps.size
+        or steps[-1] != derive(cfg).steps
+    ):
+        return None
+    return old
+
+
+def simulate(preset: str, overrides: list[str], out: Path, *, force: bool, quiet: bool, label: str):
+    """``open_run`` of ``preset`` with ``overrides`` run into ``out`` (reused when finished
+    there already, unless ``force``), with a progress line unless ``quiet``."""
+    from slipsim.io.progress import Progress
+    from slipsim.io.reader import open_run
+    from slipsim.model.parameters import load_config
+    from slipsim.runner import run
+
+    cfg = load_config(preset, overrides)
+    old = None if force else _finished(out, cfg)
+    if old is not None:
+        print(f"{label}: reusing {out}", file=sys.stderr)
+        return old
+    print(f"{label}: {preset} {' '.join(overrides)} -> {out}", file=sys.stderr)
+    run(cfg, out, force=True, progress=None if quiet else Progress())  # run() closes the progress line
+    return open_run(out)
+
+
+def sweep(
+    preset: str,
+    common: list[str],
+    variants: dict[str, list[str]],
+    out: Path,
+    measure,
+    *,
+    force: bool,
+    quiet: bool,
+) -> dict[str, dict]:
+    """``measure(run)`` of short runs of ``preset`` with ``common`` overrides plus each variant's
+    (``{"": []}`` is the baseline), run into ``out/<label>``; the full ``analysis`` of each
+    is left out (the main run's is kept)."""
+    results = {}
+    for i, (label, extra) in enumerate(variants.items(), 1):
+        name = label or "baseline"
+        run = simulate(
+            preset,
+            common + extra,
+            out / name.replace("=", "_"),
+            force=force,
+            quiet=quiet,
+            label=f"sensitivity {i}/{len(variants)} ({name})",
+        )
+        results[name] = {k: v for k, v in measure(run).items() if k != "analysis"}
+    return results
+
+
+def markdown_table(rows: list[Row]) -> str:
+    lines = ["| quantity | thesis | slipsim | note |", "| --- | --- | --- | --- |"]
+    lines += [f"| {r.quantity} | {r.thesis} | {r.slipsim} | {r.note} |" for r in rows]
+    return "\n".join(lines)
+
+
+def sensitivity_table(header: list[str], rows: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def write_outputs(
+    out: Path, title: str, rows: list[Row], sensitivity: str, data: dict, figures: list[str], notes: str
+) -> None:
+    """``study.json`` and ``table.md`` in ``out``."""
+    (out / "study.json").write_text(json.dumps({**data, "table": [asdict(r) for r in rows]}, indent=2))
+    parts = [f"# {title}", "", markdown_table(rows), "", notes, ""]
+    if sensitivity:
+        parts += ["## Sensitivity to the parameters we chose", "", sensitivity, ""]
+    parts += ["## Figures", ""] + [f"![{Path(f).stem}]({f})" for f in figures]
+    (out / "table.md").write_text("\n".join(parts) + "\n")
+    print(markdown_table(rows))
+    print(f"study written to {out / 'table.md'} and {out / 'study.json'}", file=sys.stderr)
+
+
+def save_figures(out: Path, makers: dict) -> list[str]:
+    """Save ``{name: function(viz) returning a figure}`` as ``out/name.png`` with
+    :mod:`slipsim.viz`; the file names written (none, with a note, without slipsim.viz)."""
+    try:
+        import slipsim.viz as viz
+    except ImportError:
+        print(
+            "figures: slipsim.viz (matplotlib) not available; plot the runs with `slipsim plot RUN`",
+            file=sys.stderr,
+        )
+        return []
+    return [viz.save(make(viz), out / f"{name}.png").name for name, make in makers.items()]

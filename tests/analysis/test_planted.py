@@ -1,0 +1,187 @@
+"""Each analysis recovers an answer planted in a synthetic signal or field."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from slipsim import analysis
+from slipsim.analysis.inputs import Speeds
+from slipsim.errors import ConfigError
+from slipsim.model.derived import rayleigh_speed
+
+RNG = np.random.default_rng(7)
+SPEEDS = Speeds(c_L=356.5, c_T=178.3, c_R=170.9)
+
+
+def front_field(speed, x0, t0, *, arrest=None, nx=40, ny=6, frames=400, noise=0.05):
+    """Slip rate 1 m/s behind a bilateral front from x0 at t0 (until ``arrest`` m from x0),
+    0 ahead of it, plus Gaussian noise of ``noise`` m/s."""
+    x = np.arange(nx) * 0.0075
+    y = np.arange(ny) * 0.0075
+    t = np.linspace(0.0, 0.06, frames)
+    reached = np.abs(x - x0) <= (np.inf if arrest is None else arrest)
+    arrival = np.where(reached, t0 + np.abs(x - x0) / speed, np.inf)
+    rate = (t[:, None, None] >= arrival[None, None, :]) * np.ones((1, ny, 1))
+    return t, x, y, rate + noise * RNG.standard_normal(rate.shape)
+
+
+def test_front_of_planted_speed_and_start_point_is_recovered_in_both_directions():
+    x0 = 13 * 0.0075  # on a lattice column
+    t, x, y, rate = front_field(speed=8.0, x0=x0, t0=0.01)
+    fronts = analysis.detect_fronts(t, x, y, rate, threshold=0.5, speeds=SPEEDS)
+    assert sorted(f.direction for f in fronts) == [-1, 1]
+    frame = t[1] - t[0]
+    for f in fronts:
+        # arrivals are read to a fraction of a frame: the speed within 2 %, and the planted
+        # value inside three quoted uncertainties
+        assert f.speed == pytest.approx(8.0, rel=0.02)
+        assert abs(f.speed - 8.0) < 3 * f.speed_uncertainty + 0.02 * 8.0
+        assert f.nucleation_x == pytest.approx(x0)
+        assert f.start_time == pytest.approx(0.01, abs=frame)
+        assert f.whole_slider and f.type == "slow"
+        assert all(s == pytest.approx(8.0, rel=0.05) for s in f.row_speeds)
+
+
+def test_arrested_front_reports_how_far_it_got():
+    t, x, y, rate = front_field(speed=20.0, x0=0.0, t0=0.005, arrest=0.15)
+    (front,) = analysis.detect_fronts(t, x, y, rate, threshold=0.5, speeds=SPEEDS)
+    assert front.direction == 1 and not front.whole_slider
+    assert front.extent == pytest.approx(0.15, abs=0.0075)  # one lattice spacing
+    assert front.speed == pytest.approx(20.0, rel=0.03)
+
+
+def test_front_faster_than_the_frames_resolve_is_reported_as_a_lower_bound():
+    t, x, y, rate = front_field(speed=5000.0, x0=0.0, t0=0.02)
+    (front,) = analysis.detect_fronts(t, x, y, rate, threshold=0.5, speeds=SPEEDS)
+    assert front.speed is None and front.type == "unresolved"
+    frame = t[1] - t[0]
+    # a true lower bound, and as tight as two frames allow
+    assert x[-1] / (2 * frame) <= front.speed_min <= 5000.0
+
+
+@pytest.mark.parametrize(
+    "speed, kind",
+    [
+        (5.0, "slow"),
+        (100.0, "sub-Rayleigh"),
+        (175.0, "sub-shear"),
+        (300.0, "intersonic"),
+        (400.0, "supersonic"),
+    ],
+)
+def test_front_types_follow_the_lattice_wave_speeds(speed, kind):
+    assert analysis.classify_speed(speed, SPEEDS.c_L, SPEEDS.c_T, SPEEDS.c_R) == kind
+
+
+def test_rayleigh_speed_of_an_isotropic_lattice_is_the_poisson_quarter_value():
+    # k2 = k1 is isotropic with Poisson ratio 1/4: c_R/c_T = 0.919402 (root of the Rayleigh equation)
+    assert rayleigh_speed(1.0, 1.0, 1.0, 1.0) == pytest.approx(0.919402, abs=2e-6)
+    c_t = math.sqrt(0.5)
+    assert 0.9 * c_t < rayleigh_speed(1.0, 0.5, 1.0, 1.0) < c_t  # anisotropic: still below c_T
+
+
+def test_sum_of_sines_gives_its_frequencies_ranked_by_power():
+    t = np.arange(0, 2.0, 1e-4)
+    signal = 3.0 * np.sin(2 * np.pi * 64.59 * t) + 1.5 * np.sin(2 * np.pi * 91.19 * t + 1.0)
+    signal += 0.5 * RNG.standard_normal(t.size) + 200.0
+    spec = analysis.dominant_frequencies(t, signal, n=2)
+    f1, f2 = (p.frequency for p in spec.peaks)
+    # parabolic interpolation of a Hann-window peak is good to a small fraction of a bin
+    assert f1 == pytest.approx(64.59, abs=0.25 * spec.resolution)
+    assert f2 == pytest.approx(91.19, abs=0.25 * spec.resolution)
+    # power of a sine of amplitude A is A²/2
+    assert spec.peaks[0].power == pytest.approx(4.5, rel=0.2)
+    assert spec.peaks[1].power == pytest.approx(1.125, rel=0.2)
+
+
+def test_per_particle_spectrum_finds_the_frequency_every_site_shares():
+    t = np.arange(0, 1.0, 2e-4)
+    phase = RNG.uniform(0, 2 * np.pi, (3, 4))
+    field = np.sin(2 * np.pi * 120.0 * t[:, None, None] + phase) + 0.3 * RNG.standard_normal((t.size, 3, 4))
+    spec = analysis.field_frequencies(t, field, n=1)
+    assert spec.peaks[0].frequency == pytest.approx(120.0, abs=0.25 * spec.resolution)
+
+
+def stick_slip(period, t):
+    """A stick–slip velocity: slow creep, then a short burst, repeating every ``period``."""
+    phase = (t / period) % 1.0
+    return np.where(phase < 0.9, 0.05, 4.0 * np.sin(np.pi * (phase - 0.9) / 0.1))
+
+
+def test_periodic_signal_gives_its_period_with_an_uncertainty_that_covers_it():
+    t = np.arange(0, 3.0, 3e-4)
+    v = stick_slip(0.0731, t) + 0.05 * RNG.standard_normal(t.size)
+    p = analysis.cycle_period(t, v)
+    assert p.period == pytest.approx(0.0731, rel=0.005)
+    assert abs(p.period - 0.0731) <= 3 * p.uncertainty
+    assert p.peaks >= 5 and p.cycles == pytest.approx(3.0 / 0.0731, rel=0.01)
+
+
+def test_noise_has_no_period():
+    t = np.arange(0, 1.0, 1e-3)
+    assert analysis.cycle_period(t, RNG.standard_normal(t.size)) is None
+
+
+def friction_trace():
+    """mu rises linearly to 0.4 at t = 0.3 s, the slider slips, mu drops to 0.15 ± 0.01."""
+    t = np.arange(0, 2.0, 1e-3)
+    mu = np.where(t < 0.3, 0.4 * t / 0.3, 0.15 + 0.01 * RNG.standard_normal(t.size))
+    mu[t < 0.05] = 0.02  # landing transient before the piston starts: not a slip
+    v = np.where(t < 0.3, 0.04, 0.1 + 0.5 * RNG.standard_normal(t.size))
+    v[t < 0.05] = 3.0
+    return t, mu, v
+
+
+def test_friction_trace_gives_its_peak_as_static_and_its_plateau_as_kinetic():
+    t, mu, v = friction_trace()
+    st = analysis.static_friction(t, mu, v, 0.1, load_start_time=0.05)
+    assert st.global_slip and st.mu_static == pytest.approx(0.4, abs=0.002)
+    assert st.slip_time == pytest.approx(0.3, abs=2e-3)
+    kin = analysis.kinetic_friction(t, mu, window=(0.5, 2.0))
+    assert kin.mean == pytest.approx(0.15, abs=3 * 0.01 / math.sqrt(kin.samples))
+    assert kin.std == pytest.approx(0.01, rel=0.1)
+
+
+def test_no_global_slip_when_the_slider_never_outruns_the_piston():
+    t, mu, _ = friction_trace()
+    st = analysis.static_friction(t, mu, np.full(t.size, 0.04), 0.1, load_start_time=0.05)
+    assert not st.global_slip and st.mu_static is None and st.mu_max == pytest.approx(0.4, abs=0.02)
+
+
+def test_steady_state_time_of_a_planted_ramp():
+    # v_cm ramps linearly from 0 to vw over 2 s, then stays
+    vw, t = 0.1, np.arange(0, 5.0, 1e-3)
+    v = np.minimum(t / 2.0, 1.0) * vw
+    x = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(t))])
+    st = analysis.steady_state_time(t, x, vw, averaging_time=0.2, tolerance=0.02)
+    # a window [s, s + 0.2] with 1.8 < s < 2 misses vw (2 - s)²/4 of displacement:
+    # mean = vw [1 - (2 - s)² / 0.8] = 0.98 vw  →  (2 - s)² = 0.016
+    assert st.time == pytest.approx(2 - math.sqrt(0.016), abs=2e-3)
+
+
+def test_slip_events_tell_a_local_slip_from_a_global_one():
+    t = np.arange(100) * 1e-4
+    rate = np.zeros((100, 4, 10))
+    rate[10:15, 1:3, 4:6] = 2.0  # a local nucleus, 4 of 40 sites
+    rate[50:70, :, :] = 2.0  # the whole interface
+    events = analysis.slip_events(t, np.arange(10) * 0.0075, np.arange(4) * 0.0075, rate, threshold=1.0)
+    assert [e.global_slip for e in events] == [False, True]
+    assert events[0].area_fraction == pytest.approx(0.1)
+    assert events[0].nucleation_x == pytest.approx(4.5 * 0.0075)
+    assert events[1].start_time == pytest.approx(50e-4)
+    # slip left behind: 2 m/s for 20 frames (trapezoid over the frames around them)
+    assert events[1].mean_slip == pytest.approx(2.0 * 20e-4, rel=0.06)
+
+
+@pytest.mark.parametrize("text", ["1", "2:1", "a:b", "1:2:3"])
+def test_bad_window_is_refused_with_its_name(text):
+    with pytest.raises(ConfigError, match="--window"):
+        analysis.parse_window(text)
+
+
+def test_open_windows_reach_the_ends():
+    assert analysis.parse_window("2:") == (2.0, math.inf)
+    assert analysis.parse_window(":1.5") == (-math.inf, 1.5)

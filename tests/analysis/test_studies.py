@@ -1,0 +1,55 @@
+"""The two studies end to end, shortened: they run, analyse and write the thesis comparison."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from slipsim.cli import main
+
+
+def test_onset_study_writes_its_table_beside_the_thesis_numbers(tmp_path):
+    out = tmp_path / "onset"
+    assert main(["study", "onset", "--out", str(out), "--time", "0.06", "--no-sensitivity", "--quiet"]) == 0
+    table = (out / "table.md").read_text()
+    for thesis_value in ("2.5 m/s", "30 000 steps", "4.3 m/s", "64.59 Hz", "91.19 Hz"):
+        assert thesis_value in table
+    data = json.loads((out / "study.json").read_text())
+    reg1, reg2 = data["main"]["region_1"], data["main"]["region_2"]
+    assert reg1[0] == pytest.approx(0.02) and reg1[1] == reg2[0] < 0.06
+    assert data["main"]["mu_static"] > 0
+    # loading detaches the interface from the piston side forward, slowly (docs/studies.md)
+    detachment = data["main"]["detachment_1"]
+    assert detachment["direction"] == 1 and detachment["nucleation_x"] == 0.0
+    assert detachment["type"] == "slow" and detachment["whole_slider"]
+
+
+@pytest.mark.slow
+def test_steady_study_with_sensitivity_runs_reuses_finished_runs(tmp_path, capsys):
+    out = tmp_path / "steady"
+    argv = ["study", "steady", "--out", str(out), "--time", "0.3", "--sensitivity-time", "0.15", "--quiet"]
+    assert main(argv) == 0
+    data = json.loads((out / "study.json").read_text())
+    assert set(data["sensitivity"]) == {
+        "baseline",
+        "q=0.05",
+        "q=0.2",
+        "roughness=0.05",
+        "roughness=0.1",
+        "gravity=5e4",
+        "gravity=1.5e5",
+        "vw=0.05",
+        "vw=0.2",
+    }
+    assert "| q=0.2 |" in (out / "table.md").read_text()
+    capsys.readouterr()
+    assert main(argv) == 0  # everything is there already: nothing is rerun
+    assert capsys.readouterr().err.count("reusing") == 10
+
+
+def test_study_refuses_a_file_as_output(tmp_path, capsys):
+    f = tmp_path / "file"
+    f.write_text("x")
+    assert main(["study", "steady", "--out", str(f)]) == 2
+    assert "--out" in capsys.readouterr().err
