@@ -13,6 +13,9 @@ $(BIN)/slipsim: pyproject.toml
 
 demo: $(BIN)/slipsim
 	$(BIN)/slipsim run examples/thesis.toml --out runs/thesis --force
+	$(BIN)/slipsim analyze runs/thesis
+	$(BIN)/slipsim plot runs/thesis
+	$(BIN)/slipsim report runs/thesis
 
 test: $(BIN)/slipsim browser
 	$(BIN)/python -m pytest

@@ -83,7 +83,7 @@ def test_rayleigh_speed_of_an_isotropic_lattice_is_the_poisson_quarter_value():
     assert 0.9 * c_t < rayleigh_speed(1.0, 0.5, 1.0, 1.0) < c_t  # anisotropic: still below c_T
 
 
-def test_sum_of_sines_gives_its_frequencies_ranked_by_power():
+def test_sum_of_sines_gives_its_frequencies_strongest_first():
     t = np.arange(0, 2.0, 1e-4)
     signal = 3.0 * np.sin(2 * np.pi * 64.59 * t) + 1.5 * np.sin(2 * np.pi * 91.19 * t + 1.0)
     signal += 0.5 * RNG.standard_normal(t.size) + 200.0
@@ -95,6 +95,24 @@ def test_sum_of_sines_gives_its_frequencies_ranked_by_power():
     # power of a sine of amplitude A is A²/2
     assert spec.peaks[0].power == pytest.approx(4.5, rel=0.2)
     assert spec.peaks[1].power == pytest.approx(1.125, rel=0.2)
+
+
+def test_ripples_of_a_broad_peak_do_not_crowd_out_a_weaker_distinct_line():
+    # a resonance near 1 kHz driven by noise: its Welch estimate is a hump covered in
+    # local maxima, each of them more powerful than the separate 300 Hz line
+    from scipy.signal import lfilter
+
+    fs, f_ring, r = 5000.0, 1000.0, 0.98            # half-width (1 - r) fs / 2π ≈ 16 Hz
+    t = np.arange(0, 6.0, 1 / fs)
+    w = 2 * np.pi * f_ring / fs
+    hump = lfilter([1.0], [1.0, -2 * r * np.cos(w), r * r], RNG.standard_normal(t.size))
+    signal = hump + 0.25 * np.sin(2 * np.pi * 300.0 * t)
+    spec = analysis.dominant_frequencies(t, signal, n=2, segment_time=0.5)
+    top, line = spec.peaks
+    assert top.frequency == pytest.approx(f_ring, abs=2 * 16.0)
+    assert line.frequency == pytest.approx(300.0, abs=0.25 * spec.resolution)
+    assert line.power == pytest.approx(0.25 ** 2 / 2, rel=0.2)
+    assert line.power < top.power / 10
 
 
 def test_per_particle_spectrum_finds_the_frequency_every_site_shares():

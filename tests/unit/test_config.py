@@ -352,6 +352,7 @@ def test_thesis_and_onset_presets_raise_no_calibration_warning():
         (["base.width=10"], "§6.7"),
         (["integrator.dt=2.2e-5", "integrator.allow_unstable=true"], "unstable"),
         (["run.settle_time=3.0"], "never move"),
+        (["run.time=3.5"], "leading edge past the end of the base"),
     ],
 )
 def test_each_calibration_warning_fires_when_its_rule_is_broken(overrides, rule):

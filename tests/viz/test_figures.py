@@ -108,7 +108,7 @@ def test_spacetime_panels_share_one_colour_scale_per_field_and_average_the_width
     mean = axes[0].collections[0].get_array().reshape(run.shape[0], -1)  # (x, time)
     vx = bottom_field(run, "slip_velocity").values.mean(axis=1).T
     np.testing.assert_allclose(mean, vx)
-    assert "mean across the width" in axes[0].get_title() and "edge row" in axes[2].get_title()
+    assert "width mean" in axes[0].get_title() and "edge row" in axes[2].get_title()
 
 
 def test_slipsim_plot_writes_every_figure_type(run, run_dir, tmp_path, capsys):

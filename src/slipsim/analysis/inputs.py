@@ -73,32 +73,29 @@ def uniform(times: np.ndarray, signal: np.ndarray) -> tuple[np.ndarray, np.ndarr
     return grid, np.interp(grid, times, signal), dt
 
 
-def series_of(run, name: str, component: str = "x", window=None) -> tuple[np.ndarray, np.ndarray]:
-    """(times, values) of series ``name`` (vector series: ``component``) inside ``window``."""
-    if name not in run.series:
+def _recorded(run, ds, kind: str, name: str, component: str, window):
+    """(times, values) of ``ds[name]`` (vector: ``component``) inside ``window``."""
+    if name not in ds:
         raise ConfigError(
-            f"run {run.path}: has no series {name!r} (recorded: {', '.join(run.series.data_vars)})"
+            f"run {run.path}: has no {kind} {name!r} (recorded: {', '.join(ds.data_vars) or 'none'})"
         )
-    da = run.series[name]
+    da = ds[name]
     if "component" in da.dims:
         da = da.sel(component=component)
-    t = run.series.time.values
+    t = ds.time.values
     m = in_window(t, window)
     return t[m], da.values[m]
 
 
+def series_of(run, name: str, component: str = "x", window=None) -> tuple[np.ndarray, np.ndarray]:
+    """(times, values) of series ``name`` (vector series: ``component``) inside ``window``."""
+    return _recorded(run, run.series, "series", name, component, window)
+
+
 def field_of(run, name: str, component: str = "x", window=None):
     """(times, x, y, values (time, y, x)) of bottom-layer field ``name`` inside ``window``."""
-    if name not in run.fields:
-        raise ConfigError(
-            f"run {run.path}: has no field {name!r} (recorded: {', '.join(run.fields.data_vars) or 'none'})"
-        )
-    da = run.fields[name]
-    if "component" in da.dims:
-        da = da.sel(component=component)
-    t = run.fields.time.values
-    m = in_window(t, window)
-    return t[m], run.fields.x.values, run.fields.y.values, da.values[m]
+    t, values = _recorded(run, run.fields, "field", name, component, window)
+    return t, run.fields.x.values, run.fields.y.values, values
 
 
 @dataclass(frozen=True)

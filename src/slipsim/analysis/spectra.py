@@ -3,7 +3,9 @@
 The signal (resampled onto its median spacing) is cut into segments of
 ``segment_time`` (default: a quarter of the window, so about 7 segments with 50 %
 overlap), each linearly detrended and Hann-windowed (``scipy.signal.welch``).  Peaks of
-the averaged spectrum are local maxima above ``min_frequency``, ranked by power; each
+the averaged spectrum are local maxima above ``min_frequency``, ranked by prominence
+in log-power (by what factor a peak stands above the higher of the two troughs that
+separate it from any higher peak: the ripples on one broad peak rank low); each
 peak's frequency is refined by a parabola through the log-spectrum, and its power is
 the spectrum integrated over the peak's three bins.  Peaks below ``min_frequency``
 (default two resolution bins) are ignored: they hold the leakage of the mean and trend;
@@ -76,11 +78,13 @@ def _peaks(freq, psd, n, min_frequency, max_frequency) -> list[Peak]:
     df = freq[1] - freq[0]
     if min_frequency is None:  # the lowest bins hold the leakage of the detrended mean
         min_frequency = 2 * df
-    idx, _ = find_peaks(psd)
-    idx = idx[(freq[idx] >= min_frequency) & (freq[idx] <= (max_frequency or np.inf))]
-    power = np.array([psd[i - 1 : i + 2].sum() * df for i in idx])
+    # ranked by prominence in log-power, so that the ripples on one broad peak (such as
+    # the harmonics of a stick-slip cycle) do not outrank a distinct peak elsewhere
+    idx, props = find_peaks(np.log(psd + 1e-300), prominence=0)
+    keep = (freq[idx] >= min_frequency) & (freq[idx] <= (max_frequency or np.inf))
+    idx, prominence = idx[keep], props["prominences"][keep]
     out = []
-    for i in idx[np.argsort(power)[::-1][:n]]:
+    for i in idx[np.argsort(prominence, kind="stable")[::-1][:n]]:
         la, lb, lc = np.log(psd[i - 1 : i + 2] + 1e-300)
         den = la - 2 * lb + lc
         shift = 0.5 * (la - lc) / den if den < 0 else 0.0

@@ -227,6 +227,18 @@ def calibration_warnings(cfg: "SimulationConfig", d: Derived) -> list[str]:
             f"base.length = {d.base_nx} < 3*nx = {3 * d.nx}: the slider may run off "
             "the base (thesis §6.7)"
         )
+    if base_on and piston_on and d.vw > 0:
+        # the leading column starts x = nx*l0 from the base's first particle and loses
+        # its support half a spacing beyond the last one (x = (base_nx - 1)*l0)
+        room = (d.base_nx - 0.5 - d.nx) * d.l0
+        t_off = cfg.run.settle_time + room / d.vw
+        if d.steps * d.dt > t_off:
+            need = math.ceil(d.nx + 0.5 + d.vw * max(d.steps * d.dt - cfg.run.settle_time, 0.0) / d.l0)
+            w.append(
+                f"base.length = {d.base_nx}: the piston pushes the slider's leading edge past "
+                f"the end of the base at t = {t_off:.3g} s, before the run ends; the run "
+                f"needs base.length >= {need}"
+            )
     if base_on and d.base_ny <= d.ny:
         w.append(
             f"base.width = {d.base_ny} ≤ ny = {d.ny}: the base should be wider than "

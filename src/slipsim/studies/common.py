@@ -20,7 +20,7 @@ __all__ = [
     "simulate",
     "sweep",
     "markdown_table",
-    "sensitivity_table",
+    "comparison_table",
     "write_outputs",
     "save_figures",
 ]
@@ -119,41 +119,37 @@ def sweep(
     return results
 
 
-def markdown_table(rows: list[Row]) -> str:
-    lines = ["| quantity | thesis | slipsim | note |", "| --- | --- | --- | --- |"]
-    lines += [f"| {r.quantity} | {r.thesis} | {r.slipsim} | {r.note} |" for r in rows]
-    return "\n".join(lines)
-
-
-def sensitivity_table(header: list[str], rows: list[list[str]]) -> str:
+def markdown_table(header: list[str], rows: list[list[str]]) -> str:
     lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
     lines += ["| " + " | ".join(r) + " |" for r in rows]
     return "\n".join(lines)
+
+
+def comparison_table(rows: list[Row]) -> str:
+    """The study's table: each quantity, the thesis's value, slipsim's, a note."""
+    return markdown_table(["quantity", "thesis", "slipsim", "note"],
+                          [[r.quantity, r.thesis, r.slipsim, r.note] for r in rows])
 
 
 def write_outputs(
     out: Path, title: str, rows: list[Row], sensitivity: str, data: dict, figures: list[str], notes: str
 ) -> None:
     """``study.json`` and ``table.md`` in ``out``."""
-    (out / "study.json").write_text(json.dumps({**data, "table": [asdict(r) for r in rows]}, indent=2))
-    parts = [f"# {title}", "", markdown_table(rows), "", notes, ""]
+    from slipsim.io.files import write_text
+
+    write_text(out / "study.json", json.dumps({**data, "table": [asdict(r) for r in rows]}, indent=2))
+    parts = [f"# {title}", "", comparison_table(rows), "", notes, ""]
     if sensitivity:
         parts += ["## Sensitivity to the parameters we chose", "", sensitivity, ""]
     parts += ["## Figures", ""] + [f"![{Path(f).stem}]({f})" for f in figures]
-    (out / "table.md").write_text("\n".join(parts) + "\n")
-    print(markdown_table(rows))
+    write_text(out / "table.md", "\n".join(parts) + "\n")
+    print(comparison_table(rows))
     print(f"study written to {out / 'table.md'} and {out / 'study.json'}", file=sys.stderr)
 
 
 def save_figures(out: Path, makers: dict) -> list[str]:
     """Save ``{name: function(viz) returning a figure}`` as ``out/name.png`` with
-    :mod:`slipsim.viz`; the file names written (none, with a note, without slipsim.viz)."""
-    try:
-        import slipsim.viz as viz
-    except ImportError:
-        print(
-            "figures: slipsim.viz (matplotlib) not available; plot the runs with `slipsim plot RUN`",
-            file=sys.stderr,
-        )
-        return []
+    :mod:`slipsim.viz`; the file names written."""
+    import slipsim.viz as viz
+
     return [viz.save(make(viz), out / f"{name}.png").name for name, make in makers.items()]

@@ -21,7 +21,7 @@ from slipsim.studies.common import (
     Row,
     fmt,
     save_figures,
-    sensitivity_table,
+    markdown_table,
     simulate,
     sweep,
     write_outputs,
@@ -223,7 +223,7 @@ def _sensitivity(results: dict) -> str:
                 fmt(v["mu_static"], ".3g"),
             ]
         )
-    return sensitivity_table(SENSITIVITY_COLUMNS, rows)
+    return markdown_table(SENSITIVITY_COLUMNS, rows)
 
 
 def run_study(

@@ -15,7 +15,7 @@ from slipsim.studies.common import (
     Row,
     fmt,
     save_figures,
-    sensitivity_table,
+    markdown_table,
     simulate,
     sweep,
     write_outputs,
@@ -115,7 +115,7 @@ SENSITIVITY_COLUMNS = [
 
 def _sensitivity(results: dict) -> str:
     rows = [[label] + [fmt(v[k], ".3g") for k in SENSITIVITY_COLUMNS[1:]] for label, v in results.items()]
-    return sensitivity_table(SENSITIVITY_COLUMNS, rows)
+    return markdown_table(SENSITIVITY_COLUMNS, rows)
 
 
 def base_for(time: float) -> list[str]:

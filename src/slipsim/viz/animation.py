@@ -92,7 +92,7 @@ def _spacetime_scene(fig, run, field, times, chosen):
     ax_st, ax_map = fig.subplots(1, 2)
     st = profile(run, field, None)
     draw_profile(ax_st, st, field, lim)
-    ax_st.set_title("mean across the width")
+    ax_st.set_title("width mean")
     cursor = ax_st.axvline(times[0], color="k")
     im = draw_map(ax_map, run, da.values[chosen[0]], field, lim)
 

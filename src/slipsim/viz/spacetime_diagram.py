@@ -22,7 +22,7 @@ SPACETIME_FIELDS = ("slip_velocity", "contacts")
 
 def rows(ny: int) -> list[tuple[str, int | None]]:
     """The three views: (title, row index or None for the width mean)."""
-    return [("mean across the width", None), (f"mid-plane row iy = {ny // 2}", ny // 2),
+    return [("width mean", None), (f"mid-plane row iy = {ny // 2}", ny // 2),
             ("edge row iy = 0", 0)]
 
 
@@ -57,7 +57,7 @@ def spacetime(run, fields=SPACETIME_FIELDS, window=None, limits=None):
         for c, ((title, _), d) in enumerate(zip(views, data)):
             ax = axes[r, c]
             im = draw_profile(ax, d, name, (lo, hi))
-            ax.set_title(f"{text}: {title}")
+            ax.set_title(f"{text}\n{title}", fontsize="medium")
             if c:
                 ax.set_ylabel("")
             if r < len(fields) - 1:
