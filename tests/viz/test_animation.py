@@ -1,4 +1,5 @@
-"""Animations: MP4 through imageio-ffmpeg, GIF without it; time stamps, progress."""
+"""Animations: MP4 through imageio-ffmpeg, GIF without it; time stamps, progress, the
+fixed colour scale."""
 from __future__ import annotations
 
 import numpy as np
@@ -17,7 +18,7 @@ def _mp4_frames(path):
         return [np.asarray(f) for f in reader]
 
 
-@pytest.mark.skipif(not have_ffmpeg(), reason="imageio-ffmpeg is not installed")
+@pytest.mark.skipif(not have_ffmpeg(), reason="imageio-ffmpeg has no ffmpeg for this platform")
 @pytest.mark.parametrize("view", ["bottom", "3d", "spacetime"])
 def test_mp4_has_one_frame_per_recorded_frame_and_each_differs(run, tmp_path, view):
     every = 5 if view != "3d" else 1
@@ -31,7 +32,7 @@ def test_mp4_has_one_frame_per_recorded_frame_and_each_differs(run, tmp_path, vi
 
 
 def test_gif_is_written_without_ffmpeg_and_loops(run, tmp_path, monkeypatch):
-    import slipsim.viz.animation as animation
+    from slipsim.viz import animation
 
     monkeypatch.setattr(animation, "have_ffmpeg", lambda: False)
     path = animate(run, tmp_path / "out.gif", field="normal_force", every=10)
@@ -53,13 +54,57 @@ def test_animate_command_shows_progress_and_rejects_unknown_fields(run_dir, tmp_
 
 
 def test_window_keeps_only_its_frames_and_their_colour_scale(run, tmp_path, monkeypatch):
-    import slipsim.viz.animation as animation
+    from slipsim.viz import animation
 
     monkeypatch.setattr(animation, "have_ffmpeg", lambda: False)
     t = run.fields.time.values
     window = (t[10], t[19])
     _, chosen = animation.frames(run, "bottom", 3, window)
-    assert [t[i] for i in chosen] == [t[12], t[15], t[18]]
+    assert [t[i] for i in chosen] == [t[10], t[13], t[16], t[19]]  # counted from the window
     path = animate(run, tmp_path / "w.gif", every=3, window=window)
     with Image.open(path) as gif:
-        assert gif.n_frames == 3
+        assert gif.n_frames == 4
+
+
+def _scene(run, view, field, every, window):
+    """(figure, update, times, chosen) of an animation scene, as animate builds it."""
+    import matplotlib
+
+    from slipsim.viz import animation
+
+    times, chosen = animation.frames(run, view, every, window)
+    scene = {"bottom": animation._bottom_scene, "spacetime": animation._spacetime_scene,
+             "3d": animation._scene_3d}[view]
+    with matplotlib.rc_context(animation.RC):
+        fig = animation.new_figure(*SIZE)
+        update = scene(fig, run, field, times, chosen, window)
+    return fig, update, times, chosen
+
+
+@pytest.mark.parametrize("view, field", [("bottom", "shear_force"), ("spacetime", "speed"),
+                                         ("3d", "speed")])
+def test_colour_scale_stays_fixed_over_the_frames_shown(run, view, field):
+    from slipsim.viz.data import bottom_field, color_limits, particle_field
+    from slipsim.viz.names import BOTTOM, PARTICLE
+
+    t = run.fields.time.values
+    fig, update, _, chosen = _scene(run, view, field, 2, (t[4], t[20]) if view != "3d" else None)
+    if view == "3d":
+        values, signed = particle_field(run, field), PARTICLE[field][2]
+        artist = fig.axes[0].collections[-1]
+    else:
+        values, signed = bottom_field(run, field).values, BOTTOM[field][2]
+        artist = next(im for ax in fig.axes for im in ax.images)
+    fixed = color_limits(values[chosen], signed)
+    assert fixed != color_limits(values[chosen[0]], signed)  # not the first frame's own scale
+    for i in chosen:
+        update(i)
+        assert artist.get_clim() == pytest.approx(fixed)
+        np.testing.assert_array_equal(np.asarray(artist.get_array()).ravel(), values[i].ravel())
+
+
+def test_spacetime_animation_draws_only_the_window(run):
+    t = run.fields.time.values
+    fig, *_ = _scene(run, "spacetime", "slip_velocity", 1, (t[4], t[20]))
+    mesh = next(c for ax in fig.axes for c in ax.collections)
+    assert mesh.get_array().size == 17 * run.shape[0]  # frames 4..20, one row per x

@@ -19,11 +19,13 @@ def test_importing_the_api_and_exporting_vtk_do_not_import_matplotlib(run_dir, t
     assert out.stdout.strip() == "False"
 
 
-def test_every_public_name_is_a_function_of_run_data():
-    assert set(viz.__all__) >= {"velocity", "forces", "position", "energies", "contacts",
-                                "system_at", "displacement_profiles", "normal_force",
-                                "spacetime", "snapshot", "export_vtk", "animate", "report", "save"}
-    assert all(callable(getattr(viz, n)) for n in viz.__all__)
+def test_every_public_name_takes_run_data_first_and_is_documented():
+    import inspect
+
+    for name in viz.__all__:
+        first = next(iter(inspect.signature(getattr(viz, name)).parameters))
+        assert first == ("fig" if name == "save" else "run"), name
+        assert f"``{name}``" in viz.__doc__, name
 
 
 @pytest.mark.parametrize("call, message", [

@@ -66,7 +66,7 @@ def test_energy_budget_panel_shows_the_closed_balance(run):
     budget = _data_axes(fig)[1].get_lines()[0].get_ydata()
     dissipated = float(run.series.energy_dissipated[-1])
     # the balance closes to O(dt²): docs/model.md finds 0.08 % of E_diss for the thesis preset
-    assert budget[0] == 0 and np.abs(budget).max() < 0.01 * dissipated
+    assert 0 < np.abs(budget).max() < 0.01 * dissipated  # integrator error, neither 0 nor large
 
 
 def _map_images(fig):
@@ -134,11 +134,22 @@ def test_plot_writes_vector_formats(run_dir, tmp_path, fmt, magic):
 
 
 @pytest.mark.parametrize("args, message", [
-    (["--window", "0.01", "0.005"], "--window: must be T0 T1 with T1 > T0"),
+    (["--window", "0.01:0.005"], "--window: T0 must be below T1"),
     (["--at", "9"], "--at: must be within the recorded times"),
-    (["--figure", "normal-force", "--window", "5", "6"], "--window: no recorded frames"),
+    (["--figure", "normal-force", "--window", "5:6"], "--window: no recorded frames"),
 ])
 def test_plot_rejects_bad_times_with_one_line(run_dir, tmp_path, capsys, args, message):
     assert main(["plot", str(run_dir), "--out", str(tmp_path), "--quiet", *args]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith(f"slipsim: error: {message}") and "\n" not in err
+
+
+def _colour_bar_labels(fig):
+    return [ax.get_ylabel() for ax in fig.axes if hasattr(ax, "_colorbar")]
+
+
+def test_colour_bars_name_what_the_titles_name(run):
+    system = _colour_bar_labels(viz.system_at(run, [0.009])[0])
+    assert "junctions" in system and "shear force F_x (N)" in system
+    assert not [b for b in system if b.startswith("contacts")]
+    assert _colour_bar_labels(viz.spacetime(run)) == ["slip velocity v_x (m/s)", "junctions"]

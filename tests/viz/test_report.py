@@ -126,3 +126,44 @@ def test_explorer_scrubs_switches_fields_hovers_and_plays_in_a_real_browser(brow
     time.sleep(0.3)
     assert canvas.get_attribute("data-frame") == paused
     assert not [e for e in browser.get_log("browser") if e["level"] == "SEVERE"]
+
+
+def _severe(browser):
+    return [e for e in browser.get_log("browser") if e["level"] == "SEVERE"]
+
+
+def test_explorer_greys_a_nan_and_shows_a_dash_for_it_in_a_real_browser(browser, nan_dir, run):
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.by import By
+
+    page = nan_dir / "report.html"
+    assert main(["report", str(nan_dir), "--out", str(page)]) == 0
+    browser.get(page.as_uri())
+    canvas = browser.find_element(By.ID, "map")
+    assert _wait(lambda: canvas.get_attribute("data-frame") == "0")
+    assert not _severe(browser)
+    browser.execute_script("const s = document.getElementById('frame'); s.value = '3';"
+                           "s.dispatchEvent(new Event('input'));")
+    assert _wait(lambda: canvas.get_attribute("data-frame") == "3")
+    nx, ny, _ = run.shape
+    ix, iy = 2, 1                                              # the NaN of the nan_dir fixture
+    cell = canvas.size["width"] / nx
+    ActionChains(browser).move_to_element_with_offset(
+        canvas, int((ix + 0.5 - nx / 2) * cell), int((ny / 2 - iy - 0.5) * cell)).perform()
+    tip = browser.find_element(By.ID, "tooltip")
+    assert _wait(tip.is_displayed)
+    assert "speed |v|: — m/s" in tip.text
+    rgba = browser.execute_script(
+        f"return Array.from(document.getElementById('map').getContext('2d')"
+        f".getImageData({int((ix + 0.5) * cell)}, {int((ny - 1 - iy + 0.5) * cell)}, 1, 1).data);")
+    assert rgba[:3] == [0xbb, 0xbb, 0xbb]
+
+
+def test_page_without_field_frames_loads_without_errors_in_a_real_browser(browser, no_fields_dir):
+    from selenium.webdriver.common.by import By
+
+    page = no_fields_dir / "report_browser.html"
+    assert main(["report", str(no_fields_dir), "--out", str(page)]) == 0
+    browser.get(page.as_uri())
+    assert not browser.find_element(By.ID, "map").is_displayed()
+    assert not _severe(browser)

@@ -14,6 +14,7 @@ import pytest
 from slipsim import open_run
 from slipsim.cli import main
 from slipsim.viz import export_vtk
+from slipsim.viz.data import particle_class
 
 ARRAYS = {"velocity", "speed", "force", "contacts", "displacement", "class"}
 
@@ -82,6 +83,17 @@ def test_each_vtu_has_all_particles_and_the_named_arrays(exported):
                                       run.snapshots.force.values[i])
         disp = np.frombuffer(arrays["displacement"][2], "<f8").reshape(-1, 3)
         np.testing.assert_allclose(disp, run.snapshots.position.values[i] - run.snapshots.position.values[0])
+        velocity = run.snapshots.velocity.values[i]
+        np.testing.assert_array_equal(np.frombuffer(arrays["velocity"][2], "<f8").reshape(-1, 3),
+                                      velocity)
+        np.testing.assert_allclose(np.frombuffer(arrays["speed"][2], "<f8"),
+                                   np.linalg.norm(velocity, axis=1), rtol=1e-12)
+        assert arrays["class"][0] == "Int32"
+        np.testing.assert_array_equal(np.frombuffer(arrays["class"][2], "<i4"),
+                                      particle_class(nx, ny, nz))
+        assert arrays["contacts"][0] == "Int32"
+        np.testing.assert_array_equal(np.frombuffer(arrays["contacts"][2], "<i4"),
+                                      run.snapshots.contacts.values[i])
 
 
 def test_base_is_written_once_with_every_base_particle(exported):

@@ -198,7 +198,7 @@ def _snapshots(f, nx, ny, nz) -> xr.Dataset:
 
 def open_run(path) -> RunData:
     """Read a run directory (or its ``run.h5``) into memory; see :class:`RunData`."""
-    p = Path(path)
+    p = Path(path).resolve()  # a run given as "." or a bare run.h5 still has a directory name
     file = p / RUN_FILE if p.is_dir() else p
     if not file.is_file():
         raise FileNotFoundError(f"no run file at {file}")

@@ -10,9 +10,10 @@ Views:
   ``slip_velocity``) with a cursor at t, beside the bottom-layer map at t.
 
 The colour scale is fixed over all frames shown, and every frame carries its time stamp.
-``format``: ``mp4`` (H.264 through imageio-ffmpeg), ``gif`` (Pillow), or ``auto`` (mp4
-where imageio-ffmpeg is installed, else gif).  ``every``: use every n-th frame;
-``window=(t0, t1)``: only the frames in that span (s).  ``progress``: a callable taking the
+``format``: ``mp4`` (H.264 through the ffmpeg binary imageio-ffmpeg ships), ``gif``
+(Pillow), or ``auto``: the suffix of ``out``, else mp4 where an ffmpeg binary exists for
+the platform, else gif; ``out`` without a suffix gets one.  ``window=(t0, t1)``: only the
+frames in that span (s); ``every``: every n-th of those, from the window's first.  ``progress``: a callable taking the
 number of frames drawn (e.g. :class:`slipsim.io.progress.Count`).  Written to a temporary
 file and renamed.  ``frames(run, view, every, window)`` tells which frames are drawn.
 """
@@ -23,26 +24,27 @@ from pathlib import Path
 import numpy as np
 
 from slipsim.errors import ConfigError
-from slipsim.viz.data import bottom_field, color_limits, require_frames, time_window
 from slipsim.io.files import replacing
+from slipsim.viz.data import bottom_field, color_limits, window_frames
 from slipsim.viz.names import ANIMATION_FORMATS, BOTTOM, PARTICLE, VIEWS
-from slipsim.viz.style import RC, caption, label, new_figure
+from slipsim.viz.style import RC, caption, label, new_figure, output_path
 
 #: 8 × 4.8 in at 100 dpi: 800 × 480 pixels, multiples of 16 as H.264 wants.
 SIZE, DPI = (8.0, 4.8), 100
 
 
 def have_ffmpeg() -> bool:
-    try:
-        import imageio_ffmpeg
+    """Whether imageio-ffmpeg has an ffmpeg binary for this platform."""
+    import imageio_ffmpeg
 
+    try:
         imageio_ffmpeg.get_ffmpeg_exe()
-    except (ImportError, RuntimeError):
+    except RuntimeError:
         return False
     return True
 
 
-def _check(view, field, fmt, fps):
+def _check(view, field, fps):
     if view not in VIEWS:
         raise ConfigError(f"--view: must be one of {', '.join(VIEWS)} (got {view!r})")
     allowed = PARTICLE if view == "3d" else BOTTOM
@@ -50,31 +52,41 @@ def _check(view, field, fmt, fps):
     if field not in allowed:
         raise ConfigError(f"--field: for --view {view} must be one of {', '.join(allowed)} "
                           f"(got {field!r})")
+    if not (np.isfinite(fps) and fps > 0):
+        raise ConfigError(f"--fps: must be finite and > 0 (got {fps})")
+    return field
+
+
+def _output(out, fmt):
+    """(path or None, format) from ``out`` and ``format`` (``auto``: out's suffix, else mp4
+    where ffmpeg runs)."""
     if fmt not in ANIMATION_FORMATS:
         raise ConfigError(f"--format: must be one of {', '.join(ANIMATION_FORMATS)} (got {fmt!r})")
-    if not fps > 0:
-        raise ConfigError(f"--fps: must be > 0 (got {fps})")
-    if fmt == "auto":
-        fmt = "mp4" if have_ffmpeg() else "gif"
-    elif fmt == "mp4" and not have_ffmpeg():
-        raise ConfigError("--format: mp4 needs the imageio-ffmpeg package (pip install "
-                          "imageio-ffmpeg); use --format gif")
-    return field, fmt
+    formats = ANIMATION_FORMATS[1:]
+    default = "mp4" if have_ffmpeg() else "gif"
+    if out is None:
+        fmt = default if fmt == "auto" else fmt
+    else:
+        out, fmt = output_path(out, None if fmt == "auto" else fmt, formats, default,
+                               option="--format", out="--out")
+    if fmt == "mp4" and not have_ffmpeg():
+        raise ConfigError("--format: mp4 needs an ffmpeg binary, and imageio-ffmpeg has none "
+                          "for this platform; use --format gif")
+    return out, fmt
 
 
-def _bottom_scene(fig, run, field, times, chosen):
+def _map_scene(fig, run, field, times, chosen, draw_in_time, map_left):
+    """The bottom-layer map of ``field`` beside ``draw_in_time(ax, limits)`` (a plot against
+    t, given a cursor at t); returns ``update(i)``, which shows frame ``i``."""
     from slipsim.viz.fields import draw_map
-    from slipsim.viz.timeseries import x_component
 
     da = bottom_field(run, field)
     lim = color_limits(da.values[chosen], BOTTOM[field][2])
-    ax_map, ax_v = fig.subplots(1, 2, width_ratios=(1.0, 1.0))
+    axes = fig.subplots(1, 2)
+    ax_map, ax_t = axes if map_left else axes[::-1]
     im = draw_map(ax_map, run, da.values[chosen[0]], field, lim)
-    ds = run.series
-    ax_v.plot(ds.time, x_component(ds, "com_velocity"), color="C0")
-    ax_v.set_xlabel(label("t", "s"))
-    ax_v.set_ylabel(label("v_cm,x", "m/s"))
-    cursor = ax_v.axvline(times[0], color="C3")
+    draw_in_time(ax_t, lim)
+    cursor = ax_t.axvline(times[chosen[0]], color="k")  # visible on the red-blue diagram too
 
     def update(i):
         im.set_data(da.values[i])
@@ -83,27 +95,27 @@ def _bottom_scene(fig, run, field, times, chosen):
     return update
 
 
-def _spacetime_scene(fig, run, field, times, chosen):
-    from slipsim.viz.fields import draw_map
+def _bottom_scene(fig, run, field, times, chosen, window):
+    from slipsim.viz.timeseries import velocity_trace
+
+    def draw_in_time(ax, lim):
+        velocity_trace(ax, run.series, run)
+        ax.set_xlabel(label("t", "s"))
+
+    return _map_scene(fig, run, field, times, chosen, draw_in_time, map_left=True)
+
+
+def _spacetime_scene(fig, run, field, times, chosen, window):
     from slipsim.viz.spacetime_diagram import draw_profile, profile
 
-    da = bottom_field(run, field)
-    lim = color_limits(da.values[chosen], BOTTOM[field][2])
-    ax_st, ax_map = fig.subplots(1, 2)
-    st = profile(run, field, None)
-    draw_profile(ax_st, st, field, lim)
-    ax_st.set_title("width mean")
-    cursor = ax_st.axvline(times[0], color="k")
-    im = draw_map(ax_map, run, da.values[chosen[0]], field, lim)
+    def draw_in_time(ax, lim):
+        draw_profile(ax, profile(run, field, None, window), field, lim)
+        ax.set_title("width mean")
 
-    def update(i):
-        im.set_data(da.values[i])
-        cursor.set_xdata([times[i]])
-
-    return update
+    return _map_scene(fig, run, field, times, chosen, draw_in_time, map_left=False)
 
 
-def _scene_3d(fig, run, field, times, chosen):
+def _scene_3d(fig, run, field, times, chosen, window):
     from slipsim.viz.data import particle_field
     from slipsim.viz.fields import MM
     from slipsim.viz.snapshot3d import draw_snapshot
@@ -122,21 +134,16 @@ def _scene_3d(fig, run, field, times, chosen):
 
 
 def frames(run, view, every=1, window=None):
-    """(frame times, indices of the frames drawn) of ``view``: every ``every``-th, in ``window``."""
+    """(frame times, indices of the frames drawn) of ``view``: every ``every``-th of those in
+    ``window``, from its first."""
+    from slipsim.analysis.inputs import in_window
+
     if every < 1:
         raise ConfigError(f"--every: must be ≥ 1 (got {every})")
-    ds = run.snapshots if view == "3d" else run.fields
-    what, setting = ("snapshot", "output.snapshot_every") if view == "3d" else \
-        ("bottom-layer field", "output.field_every")
-    require_frames(ds, what, setting)
-    times = ds.time.values
-    chosen = np.arange(0, len(times), every)
-    if window is not None:
-        inside = time_window(ds, window).time.values
-        chosen = chosen[np.isin(times[chosen], inside)]
-        if chosen.size == 0:
-            raise ConfigError(f"--window: --every {every} leaves no frame in it")
-    return times, chosen
+    kind = "snapshots" if view == "3d" else "fields"
+    window_frames(run, kind, window)  # one-line errors for no frames, or none in the window
+    times = getattr(run, kind).time.values
+    return times, np.flatnonzero(in_window(times, window))[::every]
 
 
 def _writer(path, fmt, fps):
@@ -170,14 +177,15 @@ def animate(run, out=None, view="bottom", field=None, fps=15, format="auto", eve
     import matplotlib
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    field, fmt = _check(view, field, format, fps)
+    field = _check(view, field, fps)
+    out, fmt = _output(out, format)
     times, chosen = frames(run, view, every, window)
-    out = Path(out) if out is not None else run.directory / "figures" / f"{view}_{field}.{fmt}"
+    out = out if out is not None else run.directory / "figures" / f"{view}_{field}.{fmt}"
     scene = {"bottom": _bottom_scene, "spacetime": _spacetime_scene, "3d": _scene_3d}[view]
     with matplotlib.rc_context(RC), replacing(out) as tmp:
         fig = new_figure(*SIZE)
         canvas = FigureCanvasAgg(fig)
-        update = scene(fig, run, field, times, chosen)
+        update = scene(fig, run, field, times, chosen, window)
         stamp = fig.suptitle("")
         caption(fig, run, "colour scale fixed over all frames shown")
         writer = _writer(tmp, fmt, fps)

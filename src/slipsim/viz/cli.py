@@ -8,26 +8,14 @@ from __future__ import annotations
 import argparse
 import sys
 
+from slipsim.cli import add_run_argument, open_run_argument
 from slipsim.errors import ConfigError
 
+#: ``slipsim plot --dpi`` range: below, text is unreadable; above, a figure takes gigabytes.
+DPI = (10, 1200)
 #: ``slipsim plot --figure`` names, in the order they are drawn by default.
 FIGURES = ("velocity", "forces", "position", "energies", "contacts", "system", "displacement",
            "normal-force", "spacetime", "snapshot")
-
-
-def add_run_argument(p: argparse.ArgumentParser) -> None:
-    p.add_argument("run", metavar="RUN", help="run directory (or its run.h5)")
-
-
-def load(path):
-    from slipsim.io.reader import open_run
-
-    try:
-        return open_run(path)
-    except FileNotFoundError as exc:
-        raise ConfigError(f"RUN: {exc}") from None
-    except OSError as exc:
-        raise ConfigError(f"RUN: cannot read {path}: {exc}") from None
 
 
 def _progress(what, total, quiet):
@@ -41,7 +29,18 @@ def _quiet(p):
 
 
 def _window(p, name, what):
-    p.add_argument(name, nargs=2, type=float, metavar=("T0", "T1"), default=None, help=what)
+    p.add_argument(name, metavar="T0:T1", default=None,
+                   help=f"{what}; either side may be empty, e.g. 0.1: (from 0.1 s on)")
+
+
+def window(args, name="window"):
+    """The ``(t0, t1)`` of option ``--NAME T0:T1`` (None where not given)."""
+    from slipsim.analysis.inputs import parse_window
+
+    try:
+        return parse_window(getattr(args, name))
+    except ConfigError as exc:  # parse_window names --window
+        raise ConfigError(f"--{name}{str(exc).removeprefix('--window')}") from None
 
 
 # ----------------------------------------------------------------------------- export-vtk
@@ -56,7 +55,7 @@ def add_export_vtk_arguments(p: argparse.ArgumentParser) -> None:
 def run_export_vtk(args) -> int:
     from slipsim.viz.vtk import export_vtk
 
-    run = load(args.run)
+    run = open_run_argument(args.run)
     progress = _progress("files", run.snapshots.sizes.get("time", 0), args.quiet)
     path = export_vtk(run, args.out, progress)
     if progress is not None:
@@ -85,29 +84,27 @@ def add_plot_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--per-frame", action="store_true",
                    help="scale the colours of each 'system' figure to its own frame (labelled)")
     p.add_argument("--format", default="png", choices=FORMATS, help="file format (default png)")
-    p.add_argument("--dpi", type=int, default=150, help="resolution of png files (default 150)")
+    p.add_argument("--dpi", type=int, default=150,
+                   help=f"resolution of png files, {DPI[0]}..{DPI[1]} (default 150)")
     p.add_argument("--out", metavar="DIR", help="output directory (default RUN/figures)")
     _quiet(p)
 
 
-def _draw(name, run, args):
-    """[(file stem, Figure)] of figure ``name``."""
+def _draw(name, run, args, w, zoom):
+    """[(file stem, Figure)] of figure ``name``; ``w``, ``zoom``: (t0, t1) or None."""
     from slipsim import viz
-    from slipsim.viz.data import default_times, frames_at
+    from slipsim.viz.data import frames_at
 
-    w = args.window
     if name == "system":
-        times = run.fields.time.values
-        wanted = args.at if args.at is not None else default_times(times)
-        figs = viz.system_at(run, wanted, per_frame=args.per_frame)
-        return [(f"system_t{times[i]:.6f}", f) for i, f in zip(frames_at(times, wanted), figs)]
+        return [(f"system_t{float(f.get_label()):.6f}", f)
+                for f in viz.system_at(run, args.at, per_frame=args.per_frame)]
     if name == "snapshot":
         times = run.snapshots.time.values
-        idx = frames_at(times, args.at) if args.at is not None else [len(times) - 1]
+        idx = dict.fromkeys(frames_at(times, args.at)) if args.at is not None else [len(times) - 1]
         return [(f"snapshot_{args.field}_t{times[i]:.6f}", viz.snapshot(run, times[i], args.field))
                 for i in idx]
     if name == "velocity":
-        return [(name, viz.velocity(run, w, args.zoom))]
+        return [(name, viz.velocity(run, w, zoom))]
     draw = {"forces": viz.forces, "position": viz.position, "energies": viz.energies,
             "contacts": viz.contacts, "displacement": viz.displacement_profiles,
             "normal-force": viz.normal_force}.get(name)
@@ -116,31 +113,28 @@ def _draw(name, run, args):
     return [(name, viz.spacetime(run, window=w))]
 
 
-#: What each figure needs: (dataset attribute of RunData, what to call it).
-_NEEDS = {"system": "fields", "displacement": "fields", "normal-force": "fields",
-          "spacetime": "fields", "snapshot": "snapshots"}
-
-
 def run_plot(args) -> int:
     from pathlib import Path
 
+    from slipsim.viz.data import needs
     from slipsim.viz.style import save
 
-    if args.dpi < 10:
-        raise ConfigError(f"--dpi: must be ≥ 10 (got {args.dpi})")
-    run = load(args.run)
+    if not DPI[0] <= args.dpi <= DPI[1]:
+        raise ConfigError(f"--dpi: must be in {DPI[0]}..{DPI[1]} (got {args.dpi})")
+    w, zoom = window(args), window(args, "zoom")
+    run = open_run_argument(args.run)
     names = args.figure or list(FIGURES)
     if not args.figure:  # by default, skip what the run did not record
         for name in list(names):
-            need = _NEEDS.get(name, "series")
-            if getattr(run, need).sizes.get("time", 0) == 0:
-                print(f"note: skipping '{name}': the run has no {need} frames", file=sys.stderr)
+            reason = needs(run, name)
+            if reason:
+                print(f"note: skipping '{name}': the {reason}", file=sys.stderr)
                 names.remove(name)
     out = Path(args.out) if args.out else run.directory / "figures"
     progress = _progress("figures", len(names), args.quiet)
     written = []
     for n, name in enumerate(names):
-        for stem, fig in _draw(name, run, args):
+        for stem, fig in _draw(name, run, args, w, zoom):
             written.append(save(fig, out / stem, args.format, args.dpi))
         if progress is not None:
             progress(n + 1)
@@ -166,7 +160,8 @@ def add_animate_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--fps", type=float, default=15.0, help="frames per second (default 15)")
     p.add_argument("--every", type=int, default=1, metavar="N", help="use every N-th frame")
     p.add_argument("--format", default="auto", choices=ANIMATION_FORMATS,
-                   help="mp4 (needs imageio-ffmpeg), gif, or auto: mp4 where possible")
+                   help="mp4, gif, or auto: the suffix of --out, else mp4 (gif where no ffmpeg "
+                        "binary exists for the platform)")
     _window(p, "--window", "only the frames in T0..T1 (s); the colour scale spans them")
     p.add_argument("--out", metavar="FILE", help="output file (default RUN/figures/VIEW_FIELD.EXT)")
     _quiet(p)
@@ -175,11 +170,11 @@ def add_animate_arguments(p: argparse.ArgumentParser) -> None:
 def run_animate(args) -> int:
     from slipsim.viz.animation import animate, frames
 
-    run = load(args.run)
-    progress = _progress("frames", len(frames(run, args.view, args.every, args.window)[1]),
-                         args.quiet)
-    path = animate(run, args.out, args.view, args.field, args.fps, args.format, args.every,
-                   args.window, progress)
+    w = window(args)
+    run = open_run_argument(args.run)
+    progress = _progress("frames", len(frames(run, args.view, args.every, w)[1]), args.quiet)
+    path = animate(run, args.out, args.view, args.field, args.fps, args.format, args.every, w,
+                   progress)
     if progress is not None:
         progress.close()
     print(path)
@@ -200,5 +195,6 @@ def add_report_arguments(p: argparse.ArgumentParser) -> None:
 def run_report(args) -> int:
     from slipsim.viz.html_report import report
 
-    print(report(load(args.run), args.out, args.max_frames, args.window))
+    w = window(args)
+    print(report(open_run_argument(args.run), args.out, args.max_frames, w))
     return 0

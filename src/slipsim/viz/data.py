@@ -1,13 +1,16 @@
 """What the figures show, derived from a :class:`~slipsim.io.reader.RunData` (no plotting).
 
+- ``require_frames(run, kind, at_least=1)`` — a clear error when the run recorded fewer than
+  ``at_least`` frames of ``kind`` (a key of :data:`FRAMES`);
+- ``needs(run, figure)`` — why a ``slipsim plot`` figure cannot be drawn from the run (None: it can);
 - ``bottom_field(run, name)`` — a bottom-layer field as (time, y, x), also the derived
   ``slip_velocity`` (x-velocity of each bottom particle);
 - ``particle_field(run, name)`` — a per-particle snapshot quantity as (time, particle):
   ``speed``, ``vx``, ``vz``, ``force`` (|F|), ``fx``, ``fz``, ``contacts``, ``displacement``
   (|u| since the first snapshot), ``height`` (z), ``class``;
 - ``particle_class(nx, ny, nz)`` — each particle's class, codes in :data:`slipsim.viz.names.CLASSES`;
-- ``frames_at(coord, times, what)`` — indices of the frames nearest to ``times``;
-- ``time_window(ds, window)`` — the frames of ``ds`` inside ``(t0, t1)``;
+- ``frames_at(coord, times)`` — indices of the frames nearest to ``times``;
+- ``time_window(ds, window, what="--window")`` — the frames of ``ds`` inside ``(t0, t1)``;
 - ``color_limits(values, signed)`` — fixed colour limits over every frame given.
 """
 from __future__ import annotations
@@ -18,11 +21,49 @@ import xarray as xr
 from slipsim.errors import ConfigError
 from slipsim.viz.names import BOTTOM, PARTICLE
 
+#: Frame kinds of a run: dataset attribute of RunData -> (what to call it, the setting).
+FRAMES = {"series": ("series", "output.series_every"),
+          "fields": ("bottom-layer field", "output.field_every"),
+          "snapshots": ("snapshot", "output.snapshot_every")}
 
-def require_frames(ds: xr.Dataset, what: str, setting: str) -> None:
-    if ds.sizes.get("time", 0) == 0:
-        raise ConfigError(f"run has no {what} frames ({setting} = 0, or killed before the first "
-                          "flush)")
+#: What each ``slipsim plot`` figure needs: (frame kind, at least so many frames).
+#: Profiles, sums over time and space-time diagrams need a span of frames.
+NEEDS = {"velocity": ("series", 1), "forces": ("series", 1), "position": ("series", 1),
+         "energies": ("series", 1), "contacts": ("series", 1), "system": ("fields", 1),
+         "displacement": ("fields", 2), "normal-force": ("fields", 2), "spacetime": ("fields", 2),
+         "snapshot": ("snapshots", 1)}
+
+
+def _frame_shortage(run, kind: str, at_least: int) -> str | None:
+    n = getattr(run, kind).sizes.get("time", 0)
+    if n >= at_least:
+        return None
+    what, setting = FRAMES[kind]
+    if n == 0:
+        return f"run has no {what} frames ({setting} = 0, or killed before the first flush)"
+    return f"run has {n} {what} frame(s), needs at least {at_least}"
+
+
+def require_frames(run, kind: str, at_least: int = 1) -> None:
+    """Raise a one-line ConfigError when ``run`` has fewer than ``at_least`` ``kind`` frames."""
+    shortage = _frame_shortage(run, kind, at_least)
+    if shortage:
+        raise ConfigError(shortage)
+
+
+def needs(run, figure: str) -> str | None:
+    """Why ``figure`` (a key of :data:`NEEDS`) cannot be drawn from ``run``; None if it can."""
+    return _frame_shortage(run, *NEEDS[figure])
+
+
+def window_frames(run, kind: str, window=None, at_least: int = 1) -> xr.Dataset:
+    """The ``kind`` frames of ``run`` inside ``window``, at least ``at_least`` of them."""
+    require_frames(run, kind, at_least)
+    ds = time_window(getattr(run, kind), window)
+    n = ds.sizes["time"]
+    if n < at_least:
+        raise ConfigError(f"--window: needs at least {at_least} {FRAMES[kind][0]} frames (got {n})")
+    return ds
 
 
 def _unknown(kind: str, name: str, allowed) -> ConfigError:
@@ -33,7 +74,7 @@ def bottom_field(run, name: str) -> xr.DataArray:
     """The bottom-layer field ``name`` (a key of ``BOTTOM``) as (time, y, x)."""
     if name not in BOTTOM:
         raise _unknown("field", name, BOTTOM)
-    require_frames(run.fields, "bottom-layer field", "output.field_every")
+    require_frames(run, "fields")
     if name == "slip_velocity":
         out = run.fields["velocity"].sel(component="x", drop=True)
     else:
@@ -57,8 +98,8 @@ def particle_field(run, name: str) -> np.ndarray:
     """The per-particle quantity ``name`` (a key of ``PARTICLE``), shape (time, particle)."""
     if name not in PARTICLE:
         raise _unknown("field", name, PARTICLE)
+    require_frames(run, "snapshots")
     snaps = run.snapshots
-    require_frames(snaps, "snapshot", "output.snapshot_every")
     nt = snaps.sizes["time"]
     pos = snaps["position"].values
     if name == "class":
@@ -78,15 +119,13 @@ def particle_field(run, name: str) -> np.ndarray:
     return v[..., "xyz".index(name[1])]
 
 
-def frames_at(times_coord, times, what: str = "--at") -> list[int]:
-    """Indices of the frames nearest to each of ``times`` (s); ``what`` names the option."""
+def frames_at(times_coord, times) -> list[int]:
+    """Indices of the frames nearest to each of ``times`` (s), for ``--at``."""
     t = np.asarray(times_coord, dtype=float)
-    if t.size == 0:
-        raise ConfigError(f"{what}: the run has no frames to choose from")
     out = []
     for want in times:
         if not (t[0] - 1e-12 <= want <= t[-1] + 1e-12):
-            raise ConfigError(f"{what}: must be within the recorded times "
+            raise ConfigError(f"--at: must be within the recorded times "
                               f"[{t[0]:.6g}, {t[-1]:.6g}] s (got {want:g})")
         out.append(int(np.abs(t - want).argmin()))
     return out
@@ -95,25 +134,23 @@ def frames_at(times_coord, times, what: str = "--at") -> list[int]:
 def default_times(times_coord, n: int = 4) -> list[float]:
     """``n`` recorded times spread over the run (the last frame included)."""
     t = np.asarray(times_coord, dtype=float)
-    if t.size == 0:
-        return []
     idx = np.unique(np.linspace(0, t.size - 1, n + 1)[1:].round().astype(int))
     return [float(t[i]) for i in idx]
 
 
-def time_window(ds: xr.Dataset, window=None) -> xr.Dataset:
-    """The frames of ``ds`` with ``t0 <= time <= t1`` (``window`` None: all)."""
+def time_window(ds: xr.Dataset, window=None, what: str = "--window") -> xr.Dataset:
+    """The frames of ``ds`` with ``t0 <= time <= t1`` (``window`` None: all); ``what`` names
+    the option in errors."""
     if window is None:
         return ds
     t0, t1 = (float(w) for w in window)
     if not t1 > t0:
-        raise ConfigError(f"--window: must be T0 T1 with T1 > T0 (got {t0:g} {t1:g})")
-    out = ds.sel(time=slice(t0, t1))
-    if out.sizes.get("time", 0) == 0:
-        t = ds["time"].values
-        span = f"[{t[0]:.6g}, {t[-1]:.6g}] s" if t.size else "none"
-        raise ConfigError(f"--window: no recorded frames in [{t0:g}, {t1:g}] s (recorded: {span})")
-    return out
+        raise ConfigError(f"{what}: must be T0:T1 with T1 > T0 (got {t0:g}:{t1:g})")
+    from slipsim.analysis.inputs import check_window, in_window
+
+    t = ds["time"].values
+    check_window(t, (t0, t1), what)
+    return ds.isel(time=np.flatnonzero(in_window(t, (t0, t1))))
 
 
 def color_limits(values, signed: bool = False) -> tuple[float, float]:
@@ -121,7 +158,7 @@ def color_limits(values, signed: bool = False) -> tuple[float, float]:
     v = np.asarray(values, dtype=float)
     v = v[np.isfinite(v)]
     if v.size == 0:
-        return 0.0, 1.0
+        return (-1.0, 1.0) if signed else (0.0, 1.0)
     lo, hi = float(v.min()), float(v.max())
     if signed:
         m = max(abs(lo), abs(hi)) or 1.0

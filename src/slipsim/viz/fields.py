@@ -5,12 +5,14 @@
   the v_cm and force traces with t marked [8.6–8.9].  The colour scale of each field is
   fixed across all ``times`` of the set (``limits``: {field: (lo, hi)} to set it yourself;
   ``per_frame=True`` scales each figure to its own frame, and says so on every map).
-  Times are snapped to the nearest recorded field frame; None: four times spread over the run.
-- ``set_limits(run, times, fields)`` — the fixed colour limits ``system_at`` uses.
+  Times are snapped to the nearest recorded field frame (times snapping to the same frame
+  give one figure); None: four times spread over the run.  Each figure's label
+  (``fig.get_label()``) is the time of its frame (s).
 - ``displacement_profiles(run, window=None)`` — x-displacement of every bottom particle
   over the window, one line per row, and the displacement of the mid row in time [9.6, 9.8].
 - ``normal_force(run, window=None)`` — normal force per particle summed over the window
   (∫F_z dt), its profile along x, and the bottom layer's total normal force in time [9.9–9.13].
+  Both need at least two field frames in the window.
 - ``draw_map(ax, run, values, name, limits)`` — one bottom-layer map (used by the animations).
 """
 from __future__ import annotations
@@ -22,11 +24,11 @@ from slipsim.viz.data import (
     color_limits,
     default_times,
     frames_at,
-    time_window,
+    window_frames,
 )
 from slipsim.viz.names import BOTTOM
-from slipsim.viz.style import DIVERGING, SEQUENTIAL, caption, label, new_figure, styled
-from slipsim.viz.timeseries import x_component
+from slipsim.viz.style import SEQUENTIAL, caption, cmap, label, new_figure, styled
+from slipsim.viz.timeseries import force_x_trace, velocity_trace
 
 #: The maps of "the system at time t", in panel order.
 SYSTEM_FIELDS = ("speed", "dissipation", "shear_force", "normal_force", "contacts", "height")
@@ -54,31 +56,22 @@ def _image(ax, run, values, cmap, limits, title, bar_label):
 def draw_map(ax, run, values, name, limits, title=None):
     """Draw one (ny, nx) bottom-layer map of field ``name`` with its colour bar; returns the image."""
     text, unit, signed = BOTTOM[name]
-    return _image(ax, run, values, DIVERGING if signed else SEQUENTIAL, limits, title or text,
-                  label(name.replace("_", " "), unit))
-
-
-def set_limits(run, times, fields=SYSTEM_FIELDS) -> dict:
-    """{field: (lo, hi)} over the field frames nearest to ``times``."""
-    out = {}
-    for name in fields:
-        da = bottom_field(run, name)
-        idx = frames_at(da.time.values, times)
-        out[name] = color_limits(da.values[idx], BOTTOM[name][2])
-    return out
+    return _image(ax, run, values, cmap(signed), limits, title or text, label(text, unit))
 
 
 @styled
 def system_at(run, times=None, limits=None, per_frame=False, fields=SYSTEM_FIELDS) -> list:
-    ftimes = run.fields.time.values if run.fields.sizes.get("time") else []
-    times = list(times) if times is not None else default_times(ftimes)
     data = {name: bottom_field(run, name) for name in fields}
-    idx = frames_at(ftimes, times)
-    fixed = {**set_limits(run, times, fields), **(limits or {})}
+    ftimes = run.fields.time.values
+    times = list(times) if times is not None else default_times(ftimes)
+    idx = list(dict.fromkeys(frames_at(ftimes, times)))  # one figure per frame
+    fixed = {name: color_limits(data[name].values[idx], BOTTOM[name][2]) for name in fields}
+    fixed.update(limits or {})
     figures = []
     for i in idx:
         t = float(ftimes[i])
         fig = new_figure(8.5, 9.0)
+        fig.set_label(repr(t))
         ncol = 3
         rows = [list(fields[r:r + ncol]) + ["."] * (ncol - len(fields[r:r + ncol]))
                 for r in range(0, len(fields), ncol)]
@@ -90,18 +83,12 @@ def system_at(run, times=None, limits=None, per_frame=False, fields=SYSTEM_FIELD
             title = BOTTOM[name][0] + (" (this frame's scale)" if per_frame else "")
             draw_map(axes[name], run, values, name, lim, title)
         if run.series.sizes.get("time"):
-            ds = run.series
-            axv = axes["velocity"]
-            axv.plot(ds.time, x_component(ds, "com_velocity"), color="C0")
-            axv.axvline(t, color="C3", lw=1.0)
-            axv.set_ylabel(label("v_cm,x", "m/s"))
-            axf = axes["force"]
-            axf.plot(ds.time, ds.piston_force.sel(component="x"), color="C3", label="piston F_x")
-            axf.plot(ds.time, ds.base_force.sel(component="x"), color="C0", label="base F_x")
-            axf.axvline(t, color="C3", lw=1.0)
-            axf.set_ylabel(label("F_x", "N"))
-            axf.set_xlabel(label("t", "s"))
-            axf.legend(loc="upper left")
+            velocity_trace(axes["velocity"], run.series, run)
+            force_x_trace(axes["force"], run.series)
+            for ax in (axes["velocity"], axes["force"]):
+                ax.axvline(t, color="C3", lw=1.0)
+            axes["force"].set_xlabel(label("t", "s"))
+            axes["force"].legend(loc="upper left")
         scale = "colour scale of each map: its own frame" if per_frame else \
             f"colour scales fixed over the {len(idx)} time(s) of this set"
         fig.suptitle(f"bottom layer at t = {t:.6g} s (step {int(run.fields.step.values[i])})")
@@ -110,17 +97,12 @@ def system_at(run, times=None, limits=None, per_frame=False, fields=SYSTEM_FIELD
     return figures
 
 
-def _window_fields(run, window):
-    bottom_field(run, "height")  # raises a clear error when there are no field frames
-    return time_window(run.fields, window)
-
-
 @styled
 def displacement_profiles(run, window=None):
-    ds = _window_fields(run, window)
+    ds = window_frames(run, "fields", window, at_least=2)
     ux = ds.displacement.sel(component="x")
-    # "since the previous frame" chains: the sum over the window is the total displacement
-    total = ux.isel(time=slice(1, None)).sum("time") if ds.sizes["time"] > 1 else ux.isel(time=0)
+    # "since the previous frame" chains: the sum after the first frame is the window's total
+    total = ux.isel(time=slice(1, None)).sum("time")
     nx, ny, _ = run.shape
     x = ds.x.values * MM
     fig = new_figure(8.0, 3.6)
@@ -150,15 +132,16 @@ def displacement_profiles(run, window=None):
 
 @styled
 def normal_force(run, window=None):
-    ds = _window_fields(run, window)
+    from scipy.integrate import trapezoid  # np.trapezoid needs NumPy 2
+
+    ds = window_frames(run, "fields", window, at_least=2)
     fz = ds.normal_force
     t = ds.time.values
-    impulse = np.trapezoid(fz.values, t, axis=0) if t.size > 1 else fz.values[0]
+    impulse = trapezoid(fz.values, t, axis=0)
     fig = new_figure(8.5, 6.0)
     axes = fig.subplot_mosaic([["map", "profile"], ["time", "time"]])
-    unit = "N·s" if t.size > 1 else "N"
     _image(axes["map"], run, impulse, SEQUENTIAL, color_limits(impulse),
-           "normal force summed over the window, ∫F_z dt", label("∫F_z dt", unit))
+           "normal force summed over the window, ∫F_z dt", label("∫F_z dt", "N·s"))
     mean = fz.mean("time")
     x = ds.x.values * MM
     ap = axes["profile"]

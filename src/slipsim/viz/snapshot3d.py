@@ -14,7 +14,7 @@ import numpy as np
 from slipsim.viz.data import color_limits, frames_at, particle_field, require_frames
 from slipsim.viz.fields import MM
 from slipsim.viz.names import PARTICLE
-from slipsim.viz.style import DIVERGING, SEQUENTIAL, caption, label, new_figure, styled
+from slipsim.viz.style import caption, cmap, label, new_figure, styled
 
 
 def field_limits(run, field):
@@ -36,8 +36,7 @@ def draw_snapshot(ax, run, index, field, limits):
     base = _base_under_path(run)
     if base.size:
         ax.scatter(*(base.T * MM), s=4, color="0.7", depthshade=False)
-    signed = PARTICLE[field][2]
-    sc = ax.scatter(*(pos[index].T * MM), c=values, s=18, cmap=DIVERGING if signed else SEQUENTIAL,
+    sc = ax.scatter(*(pos[index].T * MM), c=values, s=18, cmap=cmap(PARTICLE[field][2]),
                     vmin=limits[0], vmax=limits[1], depthshade=False, edgecolors="none")
     everything = np.concatenate([pos.reshape(-1, 3), base]) * MM
     lo, hi = everything.min(axis=0), everything.max(axis=0)
@@ -54,9 +53,8 @@ def draw_snapshot(ax, run, index, field, limits):
 
 @styled
 def snapshot(run, t=None, field="speed", limits=None):
-    snaps = run.snapshots
-    require_frames(snaps, "snapshot", "output.snapshot_every")
-    times = snaps.time.values
+    require_frames(run, "snapshots")
+    times = run.snapshots.time.values
     index = len(times) - 1 if t is None else frames_at(times, [t])[0]
     limits = limits or field_limits(run, field)
     fig = new_figure(8.0, 4.6)

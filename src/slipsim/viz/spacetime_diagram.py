@@ -5,17 +5,18 @@ across the width, beside the same field along the mid-plane row and along an edg
 
 - ``spacetime(run, fields=SPACETIME_FIELDS, window=None, limits=None)`` — one row of
   three panels (width mean, mid-plane row, edge row iy = 0) per field; each field has one
-  colour scale over its three panels (``limits``: {field: (lo, hi)} to set it).
+  colour scale over its three panels (``limits``: {field: (lo, hi)} to set it).  Needs at
+  least two field frames in the window.
 - ``draw_profile(ax, d, name, limits)`` — draw one such panel into ``ax``.
-- ``profile(run, name, row)`` — the (time, x) array behind one panel: ``row`` None for the
-  width mean, else the row index iy.
+- ``profile(run, name, row, window=None)`` — the (time, x) array behind one panel: ``row``
+  None for the width mean, else the row index iy.
 """
 from __future__ import annotations
 
-from slipsim.viz.data import bottom_field, color_limits, time_window
+from slipsim.viz.data import bottom_field, color_limits, window_frames
 from slipsim.viz.fields import MM
 from slipsim.viz.names import BOTTOM
-from slipsim.viz.style import DIVERGING, SEQUENTIAL, caption, label, new_figure, styled
+from slipsim.viz.style import caption, cmap, label, new_figure, styled
 
 SPACETIME_FIELDS = ("slip_velocity", "contacts")
 
@@ -30,14 +31,14 @@ def profile(run, name: str, row: int | None, window=None):
     """Field ``name`` along x in time, (time, x): averaged over y (``row`` None) or one row."""
     da = bottom_field(run, name)
     if window is not None:
-        da = da.sel(time=time_window(run.fields, window).time)
+        da = da.sel(time=window_frames(run, "fields", window).time)
     return da.mean("y") if row is None else da.isel(y=row)
 
 
 def draw_profile(ax, d, name, limits):
     """Draw one (time, x) panel of field ``name`` with colour ``limits``; returns the mesh."""
     mesh = ax.pcolormesh(d.time.values, d.x.values * MM, d.values.T, shading="nearest",
-                         cmap=DIVERGING if BOTTOM[name][2] else SEQUENTIAL, vmin=limits[0],
+                         cmap=cmap(BOTTOM[name][2]), vmin=limits[0],
                          vmax=limits[1], rasterized=True)
     ax.grid(False)
     ax.set_xlabel(label("t", "s"))
@@ -47,6 +48,7 @@ def draw_profile(ax, d, name, limits):
 
 @styled
 def spacetime(run, fields=SPACETIME_FIELDS, window=None, limits=None):
+    window_frames(run, "fields", window, at_least=2)  # one frame has no extent in time
     views = rows(run.shape[1])
     fig = new_figure(9.0, 2.6 * len(fields) + 0.4)
     axes = fig.subplots(len(fields), len(views), squeeze=False, sharex=True, sharey=True)
@@ -62,7 +64,7 @@ def spacetime(run, fields=SPACETIME_FIELDS, window=None, limits=None):
                 ax.set_ylabel("")
             if r < len(fields) - 1:
                 ax.set_xlabel("")
-        fig.colorbar(im, ax=list(axes[r]), label=label(name.replace("_", " "), unit), shrink=0.9)
+        fig.colorbar(im, ax=list(axes[r]), label=label(text, unit), shrink=0.9)
     fig.suptitle("space–time diagrams of the bottom layer (piston at x = 0)")
     caption(fig, run)
     return fig

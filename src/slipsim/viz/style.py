@@ -7,6 +7,9 @@ with the Agg canvas, so they work the same in scripts, tests and notebooks.
 - ``new_figure(width, height)`` — a constrained-layout Figure leaving room for the caption.
 - ``label(name, unit)`` — ``"v_cm,x (m/s)"``-style axis label.
 - ``caption(fig, run)`` — the run's key parameters as one line under the figure.
+- ``cmap(signed)`` — the colour map of a magnitude or of a signed field.
+- ``output_path(path, format, formats, default)`` — (path, format) of an output file.
+- ``write_figure(fig, target, format, dpi)`` — ``savefig`` under the slipsim rc settings.
 - ``save(fig, path, format=None, dpi=150)`` — write a figure (atomically); returns the path.
 """
 from __future__ import annotations
@@ -45,6 +48,11 @@ DIVERGING = "RdBu_r"
 CAPTION_ROOM = 0.06
 
 _UNITS = {"m/s^2": "m/s²", "1": ""}
+
+
+def cmap(signed: bool) -> str:
+    """Diverging for a signed field (drawn with symmetric limits), else sequential."""
+    return DIVERGING if signed else SEQUENTIAL
 
 
 def styled(fn):
@@ -104,19 +112,38 @@ def caption(fig, run, extra: str = "") -> None:
     fig.text(0.5, 0.008, text, ha="center", va="bottom", fontsize=6.5, color="0.3", wrap=True)
 
 
+def output_path(path, format, formats, default, option="format", out="path"):
+    """(path, format) of an output file: ``format``, else the path's suffix, else ``default``.
+
+    A suffix naming another of ``formats`` is an error; a path without one (``system_t0.004``
+    has none) gets ``.format`` appended.  ``option`` and ``out`` name the two in errors.
+    """
+    path = Path(path)
+    suffix = path.suffix.lstrip(".").lower()
+    fmt = (format or suffix or default).lower()
+    if fmt not in formats:
+        raise ConfigError(f"{option}: must be one of {', '.join(formats)} (got {fmt!r})")
+    if suffix in formats and suffix != fmt:
+        raise ConfigError(f"{out}: suffix .{suffix} does not match {option} {fmt}")
+    if suffix != fmt:
+        path = path.with_name(f"{path.name}.{fmt}")
+    return path, fmt
+
+
+def write_figure(fig, target, format: str, dpi: int) -> None:
+    """``fig.savefig`` to a file name or a binary file object, under the slipsim rc settings."""
+    import matplotlib
+
+    with matplotlib.rc_context(RC):
+        fig.savefig(target, format=format, dpi=dpi)
+
+
 def save(fig, path, format: str | None = None, dpi: int = 150) -> Path:
     """Write ``fig`` to ``path`` (format from ``format`` or the suffix); returns the path.
 
     Written to a temporary file and renamed, so an existing figure is never left half-written.
     """
-    path = Path(path)
-    fmt = (format or path.suffix.lstrip(".") or "png").lower()
-    if fmt not in FORMATS:
-        raise ConfigError(f"format: must be one of {', '.join(FORMATS)} (got {fmt!r})")
-    if path.suffix.lstrip(".").lower() != fmt:
-        path = path.with_name(f"{path.name}.{fmt}")
-    import matplotlib
-
-    with replacing(path) as tmp, matplotlib.rc_context(RC):
-        fig.savefig(tmp, format=fmt, dpi=dpi)
+    path, fmt = output_path(path, format, FORMATS, "png")
+    with replacing(path) as tmp:
+        write_figure(fig, tmp, fmt, dpi)
     return path

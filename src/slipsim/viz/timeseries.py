@@ -12,12 +12,15 @@ Every function takes a :class:`~slipsim.io.reader.RunData` and returns a Figure:
 - ``contacts(run, window=None)`` — number of slider–base junctions.
 
 ``window=(t0, t1)`` restricts a figure to that time span (s).
+
+``velocity_trace(ax, ds, run)`` and ``force_x_trace(ax, ds)`` draw the v_cm,x and the x-force
+traces into an axes (the bottom-layer figures and animations show them too).
 """
 from __future__ import annotations
 
 import numpy as np
 
-from slipsim.viz.data import require_frames, time_window
+from slipsim.viz.data import time_window, window_frames
 from slipsim.viz.style import caption, label, new_figure, styled
 
 ENERGY_TERMS = (("energy_kinetic", "kinetic"), ("energy_springs", "springs"),
@@ -26,8 +29,7 @@ ENERGY_TERMS = (("energy_kinetic", "kinetic"), ("energy_springs", "springs"),
 
 
 def _series(run, window):
-    require_frames(run.series, "series", "output.series_every")
-    return time_window(run.series, window)
+    return window_frames(run, "series", window)
 
 
 def x_component(ds, name):
@@ -36,17 +38,27 @@ def x_component(ds, name):
     return v.sel(component="x").values if "component" in v.dims else v.values
 
 
-def _mark_piston_start(ax, run) -> None:
-    settle = run.config.get("run", {}).get("settle_time", 0.0) or 0.0
-    if settle > 0:
-        ax.axvline(settle, color="0.5", lw=0.8, ls=":", label="piston starts")
+def _mark_piston_start(ax, run, ds) -> None:
+    from slipsim.analysis.inputs import load_start
+
+    t = load_start(run)
+    if t > 0 and float(ds.time[0]) <= t <= float(ds.time[-1]):  # a line outside would widen x
+        ax.axvline(t, color="0.5", lw=0.8, ls=":", label="piston starts")
 
 
-def _velocity_axes(ax, ds, run) -> None:
+def velocity_trace(ax, ds, run) -> None:
+    """v_cm,x of series ``ds`` in time, with the piston velocity vw."""
     ax.plot(ds.time, x_component(ds, "com_velocity"), color="C0", label="v_cm,x")
     if "vw" in run.derived:
         ax.axhline(run.derived["vw"], color="C3", ls="--", lw=0.9, label="piston velocity vw")
     ax.set_ylabel(label("v_cm,x", "m/s"))
+
+
+def force_x_trace(ax, ds) -> None:
+    """Piston and base force on the slider along x, of series ``ds`` in time."""
+    ax.plot(ds.time, ds.piston_force.sel(component="x"), color="C3", label="piston F_x")
+    ax.plot(ds.time, ds.base_force.sel(component="x"), color="C0", label="base F_x")
+    ax.set_ylabel(label("F_x", "N"))
 
 
 @styled
@@ -54,13 +66,13 @@ def velocity(run, window=None, zoom=None):
     ds = _series(run, window)
     fig = new_figure(7.0, 5.2 if zoom else 3.2)
     axes = fig.subplots(2 if zoom else 1, 1, squeeze=False)[:, 0]
-    _velocity_axes(axes[0], ds, run)
-    _mark_piston_start(axes[0], run)
+    velocity_trace(axes[0], ds, run)
+    _mark_piston_start(axes[0], run, ds)
     axes[0].set_title("centre-of-mass velocity")
     if zoom:
-        z = time_window(ds, zoom)
+        z = time_window(ds, zoom, "--zoom")
         axes[0].axvspan(float(z.time[0]), float(z.time[-1]), color="C1", alpha=0.15, label="zoom")
-        _velocity_axes(axes[1], z, run)
+        velocity_trace(axes[1], z, run)
         axes[1].set_title(f"zoom: {float(z.time[0]):.4g} – {float(z.time[-1]):.4g} s")
     for ax in axes:
         ax.set_xlabel(label("t", "s"))
@@ -74,9 +86,7 @@ def forces(run, window=None):
     ds = _series(run, window)
     fig = new_figure(7.0, 5.0)
     ax_x, ax_z = fig.subplots(2, 1, sharex=True)
-    ax_x.plot(ds.time, ds.piston_force.sel(component="x"), color="C3", label="piston F_x")
-    ax_x.plot(ds.time, ds.base_force.sel(component="x"), color="C0", label="base F_x")
-    ax_x.set_ylabel(label("F_x", "N"))
+    force_x_trace(ax_x, ds)
     ax_x.set_title("forces on the slider")
     ax_z.plot(ds.time, ds.base_force.sel(component="z"), color="C0", label="base F_z")
     ax_z.plot(ds.time, ds.piston_force.sel(component="z"), color="C3", label="piston F_z")

@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from slipsim.viz.data import particle_class, require_frames
 from slipsim.io.files import replacing, write_text
+from slipsim.viz.data import particle_class, particle_field, require_frames
 
 PVD = "slider.pvd"
 BASE = "base.vtu"
@@ -37,16 +37,15 @@ def _write_vtu(path: Path, points: np.ndarray, point_data: dict) -> None:
         meshio.write(tmp, mesh, file_format="vtu", binary=True, compression="zlib")
 
 
-def slider_point_data(run, index: int) -> dict:
-    """The point arrays of snapshot ``index``."""
-    snaps = run.snapshots
+def slider_point_data(snaps, index: int, classes: np.ndarray, speed: np.ndarray) -> dict:
+    """The point arrays of snapshot ``index``; ``classes`` (particle) and ``speed`` (time,
+    particle) are computed once for all snapshots."""
     pos = snaps.position.values
-    vel = snaps.velocity.values[index]
     data = {
-        "velocity": vel,
-        "speed": np.sqrt((vel * vel).sum(axis=1)),
+        "velocity": snaps.velocity.values[index],
+        "speed": speed[index],
         "displacement": pos[index] - pos[0],
-        "class": particle_class(*run.shape).astype(np.int32),
+        "class": classes,
     }
     if "force" in snaps:
         data["force"] = snaps.force.values[index]
@@ -70,8 +69,10 @@ def export_vtk(run, out=None, progress=None) -> Path:
     ``progress``: a callable taking the number of files written so far (e.g.
     :class:`slipsim.io.progress.Count`).
     """
+    require_frames(run, "snapshots")
     snaps = run.snapshots
-    require_frames(snaps, "snapshot", "output.snapshot_every")
+    classes = particle_class(*run.shape).astype(np.int32)
+    speed = particle_field(run, "speed")
     out = Path(out) if out is not None else run.directory / "vtk"
     out.mkdir(parents=True, exist_ok=True)
     if run.base_positions.size:
@@ -80,7 +81,7 @@ def export_vtk(run, out=None, progress=None) -> Path:
     entries = []
     for i, (step, t) in enumerate(zip(snaps.step.values, snaps.time.values)):
         name = f"slider_{int(step):0{width}d}.vtu"
-        _write_vtu(out / name, snaps.position.values[i], slider_point_data(run, i))
+        _write_vtu(out / name, snaps.position.values[i], slider_point_data(snaps, i, classes, speed))
         entries.append((t, name))
         if progress is not None:
             progress(i + 1)
