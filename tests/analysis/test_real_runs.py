@@ -12,9 +12,10 @@ import numpy as np
 import pytest
 
 import slipsim
-from conftest import bar_wave_speed_2x2, make_config
+from helpers import bar_wave_speed_2x2, make_config
 from slipsim import analysis
 from slipsim.cli import main
+from slipsim.errors import ConfigError
 
 SMALL = ["slider.nx=6", "slider.ny=4", "slider.nz=3"]
 
@@ -136,17 +137,15 @@ def test_sliding_run_cycle_period_is_the_spacing_of_its_global_slips(sliding):
 def test_analyze_json_has_every_quantity_of_the_issue(sliding, capsys):
     assert main(["analyze", str(sliding.path.parent), "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
-    for key in (
-        "mu_static",
-        "mu_kinetic",
-        "steady_state_time",
-        "cycle_period",
-        "frequencies",
-        "fronts",
-        "slip_events",
-        "wave_speeds",
-    ):
-        assert key in result
+    assert result["global_slip"] and result["mu_static"] > result["mu_kinetic"]["mean"] > 0
+    assert result["steady_state_time"]["time"] is not None and result["skipped"] == {}
+    assert result["cycle_period"]["com_velocity"]["period"] > 0
+    assert result["cycle_period"]["contacts"] is not None
+    assert result["frequencies"]["summed_normal_force"]["peaks"]
+    assert result["frequencies"]["particle_normal_force"]["peaks"]
+    assert sum(e["global_slip"] for e in result["slip_events"]) >= 3
+    assert len(result["fronts"]) > 0
+    assert set(result["wave_speeds"]) == {"c_L", "c_T", "c_R"}
     for f in result["fronts"]:
         assert {
             "start_time",
@@ -157,6 +156,7 @@ def test_analyze_json_has_every_quantity_of_the_issue(sliding, capsys):
             "extent",
             "type",
             "mean_slip",
+            "truncated",
         } <= set(f)
     assert main(["analyze", str(sliding.path.parent), "--window", "0.2:0.5"]) == 0
     table = capsys.readouterr().out
@@ -169,12 +169,73 @@ def test_analyze_json_has_every_quantity_of_the_issue(sliding, capsys):
         (["--window", "0.5:0.1"], "--window"),
         (["--set", "nonsense=1"], "--set"),
         (["--set", "tolerance=2"], "tolerance"),
+        (["--window", "0.6:0.9"], "--window: no recorded frames in [0.6, 0.9] s (recorded: 0 to 0.5 s)"),
+        (["--set", "segment_time=100"], "segment_time"),
+        (["--set", "segment_time=1e-6"], "segment_time"),
     ],
 )
 def test_analyze_refuses_bad_arguments_in_one_line(sliding, capsys, argv, field):
     assert main(["analyze", str(sliding.path.parent), *argv]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("slipsim: error:") and field in err and "\n" not in err
+
+
+def test_contacts_default_threshold_counts_the_loss_of_one_junction(sliding):
+    result = analysis.analyze(sliding, params=analysis.Parameters(slip_quantity="contacts"))
+    assert result["parameters"]["slip_threshold"] == 0.5  # integer counts: a loss of 1 > 0.5
+    one = analysis.analyze(sliding, params=analysis.Parameters(slip_quantity="contacts", slip_threshold=0.5))
+    assert result["slip_events"] == one["slip_events"] and result["slip_events"]
+
+
+def test_run_without_a_piston_has_no_kinetic_friction_and_uses_the_whole_run(tmp_path):
+    run = recorded(
+        tmp_path,
+        "free",
+        *SMALL,
+        "piston.enabled=false",
+        "run.time=0.02",
+        "output.field_every=100",
+        source="thesis",
+    )
+    result = analysis.analyze(run)
+    assert result["mu_kinetic"] is None and result["mu_static"] is None
+    assert result["steady_state_time"] is None
+    assert result["window"]["chosen_by"] == "whole run (no piston)"
+    assert result["skipped"]["mu_kinetic"] == "no piston"
+    (line,) = [r for r in analysis.format_table(result).splitlines() if r.startswith("mu_kinetic")]
+    assert line.split(None, 1)[1] == "– (no piston)"
+
+
+def test_run_without_weight_reports_no_friction_coefficient_and_valid_json(bar, capsys):
+    # load.gravity = 0: W = 0, so mu = F/W is undefined; the rest is still measured
+    assert main(["analyze", str(bar.path.parent), "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)  # strict JSON: no NaN
+    assert result["mu_static"] is None and result["mu_kinetic"] is None
+    assert "load.gravity = 0" in result["skipped"]["mu_kinetic"]
+    assert result["steady_state_time"] is not None  # what needs no W is still measured
+    with pytest.raises(ConfigError, match="weight: the normal load W must be > 0 N"):
+        analysis.mu_series(bar)
+
+
+@pytest.mark.parametrize("end", [0.015, 0.0202])
+def test_run_ending_before_or_just_after_the_piston_starts_is_analysed_without_loading(tmp_path, end):
+    run = recorded(
+        tmp_path,
+        "short",
+        *SMALL,
+        f"run.time={end}",
+        "run.settle_time=0.02",
+        "output.series_every=10",
+        "output.field_every=100",
+        source="thesis",
+    )
+    result = analysis.analyze(run)
+    assert result["mu_static"] is None and not result["global_slip"]
+    if end < 0.02:
+        assert result["steady_state_time"] is None and result["mu_kinetic"] is None
+        assert result["window"]["chosen_by"].startswith("whole run (the run ends before the piston starts")
+    else:  # 0.2 ms of loading: too short for a steady state or a cycle
+        assert result["steady_state_time"]["time"] is None
 
 
 def test_analyze_of_a_missing_run_is_an_error_not_a_traceback(tmp_path, capsys):

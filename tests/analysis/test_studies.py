@@ -6,7 +6,9 @@ import json
 
 import pytest
 
+from slipsim.analysis.summary import slip_analyses
 from slipsim.cli import main
+from slipsim.io.reader import open_run
 
 
 def test_onset_study_writes_its_table_beside_the_thesis_numbers(tmp_path):
@@ -17,7 +19,12 @@ def test_onset_study_writes_its_table_beside_the_thesis_numbers(tmp_path):
         assert thesis_value in table
     data = json.loads((out / "study.json").read_text())
     reg1, reg2 = data["main"]["region_1"], data["main"]["region_2"]
-    assert reg1[0] == pytest.approx(0.02) and reg1[1] == reg2[0] < 0.06
+    assert reg1[0] == pytest.approx(0.02) and reg1[1] < reg2[0] < 0.06
+    # region 2 opens one field frame (0.1 ms) after the first global slip's last slipping
+    # frame, so it does not open with that slip's tail as a spurious event
+    assert reg2[0] - reg1[1] == pytest.approx(1e-4, rel=1e-6)
+    events, _ = slip_analyses(open_run(out / "run"), tuple(reg2))
+    assert events and events[0]["start_time"] > reg2[0] and not events[0]["truncated"]
     assert data["main"]["mu_static"] > 0
     # loading detaches the interface from the piston side forward, slowly (docs/studies.md)
     detachment = data["main"]["detachment_1"]

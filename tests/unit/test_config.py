@@ -14,7 +14,7 @@ import pytest
 
 from slipsim.cli import main
 from slipsim.errors import ConfigError
-from slipsim.model.derived import Derived, calibration_warnings, derive
+from slipsim.model.derived import Derived, calibration_warnings, derive, required_base_length
 from slipsim.model.parameters import (
     SimulationConfig,
     config_to_dict,
@@ -358,6 +358,16 @@ def test_thesis_and_onset_presets_raise_no_calibration_warning():
 def test_each_calibration_warning_fires_when_its_rule_is_broken(overrides, rule):
     found = [w for w in warnings_for(*overrides) if rule in w]
     assert len(found) == 1, warnings_for(*overrides)
+
+
+def test_required_base_length_is_where_the_leading_edge_warning_starts():
+    # thesis preset: nx = 10, vw = 0.1 m/s, l0 = 7.51 mm, settle 0.05 s; 3.5 s pushes the
+    # leading edge 0.345 m = 45.9 spacings: the run needs 10 + 0.5 + 45.9 -> 57 sites
+    cfg = load_config("thesis", ["run.time=3.5"])
+    need = required_base_length(cfg, derive(cfg))
+    assert need == 57
+    assert not [w for w in warnings_for("run.time=3.5", f"base.length={need}") if "leading edge" in w]
+    assert [w for w in warnings_for("run.time=3.5", f"base.length={need - 1}") if f">= {need}" in w]
 
 
 # ---------------------------------------------------------------- CLI

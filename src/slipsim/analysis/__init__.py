@@ -33,6 +33,7 @@ __all__ = [
     "format_table",
     "Parameters",
     "parse_window",
+    "Speeds",
     "wave_speeds",
     "mu_series",
     "static_friction",

@@ -6,13 +6,12 @@ import argparse
 import json
 from dataclasses import fields
 
+from slipsim.cli import add_run_argument, open_run_argument
 from slipsim.errors import ConfigError
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "run", metavar="RUN", help="run directory (or its run.h5); a killed run's partial file works"
-    )
+    add_run_argument(p)
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
     p.add_argument(
         "--window",
@@ -53,14 +52,10 @@ def parameters(pairs: list[str]):
 def run(args: argparse.Namespace) -> int:
     from slipsim.analysis.inputs import parse_window
     from slipsim.analysis.summary import analyze, format_table
-    from slipsim.io.reader import open_run
 
     window = parse_window(args.window)
     params = parameters(args.params)
-    try:
-        data = open_run(args.run)
-    except (FileNotFoundError, OSError) as exc:
-        raise ConfigError(f"RUN: {exc}") from None
+    data = open_run_argument(args.run)
     result = analyze(data, window, params)
-    print(json.dumps(result, indent=2) if args.json else format_table(result))
+    print(json.dumps(result, indent=2, allow_nan=False) if args.json else format_table(result))
     return 0

@@ -6,6 +6,9 @@ A bottom site *slips* in a field frame when its slip rate (by default v_x) excee
 slipping sites are, and it is *global* when the sites that slipped at some moment of the
 event cover at least ``global_fraction`` of the bottom layer (Zapperi et al.'s picture:
 a local nucleus spreads until the whole interface has slipped), otherwise *local*.
+An event that touches the window's first or last frame is *truncated*: it began before
+the window (its nucleation was not seen, so it is never global) or was still running
+at its end (its area and slip are lower bounds).
 """
 
 from __future__ import annotations
@@ -14,10 +17,18 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from slipsim.analysis.inputs import field_of, in_window
+from slipsim.analysis.inputs import field_of, finite, in_window
 from slipsim.errors import ConfigError
 
-__all__ = ["slip_rate", "episodes", "SlipEvent", "slip_events", "slip_map", "check_thresholds"]
+__all__ = [
+    "slip_rate",
+    "episodes",
+    "SlipEvent",
+    "slip_events",
+    "slip_map",
+    "check_threshold",
+    "check_fraction",
+]
 
 RATES = ("velocity", "displacement", "contacts")
 
@@ -64,7 +75,8 @@ def slip_map(times, rate, first: int, last: int, displacement=None) -> np.ndarra
 
 @dataclass(frozen=True)
 class SlipEvent:
-    """One slip event; fractions are of the bottom sites, slips in m over the slipped sites."""
+    """One slip event; fractions are of the bottom sites, slips in m over the slipped sites;
+    ``truncated``: it touches the window's first or last frame (see the module doc)."""
 
     start_time: float
     end_time: float
@@ -75,15 +87,20 @@ class SlipEvent:
     global_slip: bool
     mean_slip: float
     max_slip: float
+    truncated: bool
 
     def as_dict(self) -> dict:
         return asdict(self)
 
 
-def check_thresholds(threshold, global_fraction):
-    """ConfigError unless threshold > 0 and 0 < global_fraction <= 1."""
+def check_threshold(threshold) -> None:
+    """ConfigError unless the slip rate threshold is > 0."""
     if threshold is None or not threshold > 0:
         raise ConfigError(f"threshold: the slip rate threshold must be > 0 m/s (got {threshold})")
+
+
+def check_fraction(global_fraction) -> None:
+    """ConfigError unless 0 < global_fraction <= 1."""
     if not 0 < global_fraction <= 1:
         raise ConfigError(f"global_fraction: must be in (0, 1] (got {global_fraction})")
 
@@ -100,11 +117,14 @@ def slip_events(
     displacement=None,
 ) -> list[SlipEvent]:
     """Slip events of a slip-rate field ``rate`` (time, y, x) on sites ``x``, ``y`` (m)."""
-    check_thresholds(threshold, global_fraction)
-    t, r = np.asarray(times, dtype=np.float64), np.asarray(rate, dtype=np.float64)
+    check_threshold(threshold)
+    check_fraction(global_fraction)
+    t = np.asarray(times, dtype=np.float64)
+    r = finite("rate", rate, t)
     slipping = r > threshold
     out = []
     for i0, i1 in episodes(slipping.any(axis=(1, 2)), merge_frames):
+        started_before = i0 == 0
         first = slipping[i0]
         iy, ix = np.nonzero(first)
         covered = slipping[i0 : i1 + 1].any(axis=0)
@@ -118,9 +138,10 @@ def slip_events(
                 float(np.mean(np.asarray(y)[iy])),
                 float(slipping[i0 : i1 + 1].mean(axis=(1, 2)).max()),
                 area,
-                area >= global_fraction,
+                area >= global_fraction and not started_before,
                 float(slip.mean()),
                 float(slip.max()),
+                started_before or i1 == t.size - 1,
             )
         )
     return out

@@ -11,7 +11,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from slipsim.analysis.inputs import in_window, is_run, load_start, series_of
+from slipsim.analysis.inputs import TooShort, finite, in_window, is_run, load_start, series_of
 from slipsim.errors import ConfigError
 
 __all__ = ["mu_series", "StaticFriction", "static_friction", "KineticFriction", "kinetic_friction"]
@@ -20,13 +20,17 @@ __all__ = ["mu_series", "StaticFriction", "static_friction", "KineticFriction", 
 def mu_series(piston_force, weight: float | None = None, *, window=None):
     """mu(t) = F_piston,x / W.  ``mu_series(run)`` returns (times, mu) of a run; with arrays,
     ``piston_force`` is F_piston,x (N) and ``weight`` W (N)."""
-    if is_run(piston_force):
-        run = piston_force
-        t, f = series_of(run, "piston_force", window=window)
-        return t, f / float(run.derived["weight"])
+    run = piston_force if is_run(piston_force) else None
+    if run is not None:
+        weight = float(run.derived["weight"])
     if weight is None or not weight > 0:
-        raise ConfigError(f"weight: must be > 0 N (got {weight})")
-    return np.asarray(piston_force, dtype=np.float64) / weight
+        raise ConfigError(
+            f"weight: the normal load W must be > 0 N for mu = F/W (got {weight}; load.gravity = 0?)"
+        )
+    if run is None:
+        return np.asarray(piston_force, dtype=np.float64) / weight
+    t, f = series_of(run, "piston_force", window=window)
+    return t, f / weight
 
 
 @dataclass(frozen=True)
@@ -74,8 +78,8 @@ def static_friction(
         raise ConfigError(f"vw: the piston velocity must be > 0 m/s for a static friction (got {vw})")
     if not slip_factor > 0:
         raise ConfigError(f"slip_factor: must be > 0 (got {slip_factor})")
-    t = np.asarray(times, dtype=np.float64)
-    mu, v = np.asarray(mu, dtype=np.float64), np.asarray(com_velocity, dtype=np.float64)
+    t = finite("times", times)
+    mu, v = finite("mu", mu, t), finite("com_velocity", com_velocity, t)
     loaded = t >= load_start_time
     criterion = (
         f"first global slip: v_cm,x > {slip_factor:g}*vw after the piston starts (t >= {load_start_time:g} s)"
@@ -113,7 +117,7 @@ def kinetic_friction(times, mu=None, window: tuple[float, float] | None = None) 
     t, mu = np.asarray(times, dtype=np.float64), np.asarray(mu, dtype=np.float64)
     m = in_window(t, window)
     if m.sum() < 2:
-        raise ConfigError(f"window: needs at least 2 samples of mu(t) (got {int(m.sum())} in {window})")
+        raise TooShort(f"window: needs at least 2 samples of mu(t) (got {int(m.sum())} in {window})")
     return KineticFriction(
         float(mu[m].mean()), float(mu[m].std(ddof=1)), (float(t[m][0]), float(t[m][-1])), int(m.sum())
     )

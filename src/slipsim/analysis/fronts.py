@@ -11,6 +11,9 @@ slider's edge).  A branch of at least ``min_columns`` columns is a front: a Thei
 interval, and speed = 1/slowness (fitting time against position keeps fronts that cross
 within one frame finite: their slowness is compatible with 0, and only a lower bound of
 the speed is reported).  The type compares the speed with the lattice's wave speeds.
+An event already slipping in the window's first frame gives no front (it started
+before the window); one still slipping in its last frame gives a front marked
+``truncated`` (it may have run further).
 """
 
 from __future__ import annotations
@@ -20,7 +23,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from slipsim.analysis.events import check_thresholds, episodes, slip_map
+from slipsim.analysis.events import check_threshold, episodes, slip_map
+from slipsim.analysis.inputs import finite
 
 __all__ = [
     "arrival_times",
@@ -50,12 +54,10 @@ def arrival_times(times, signal, threshold: float) -> np.ndarray:
     out = np.full(s.shape[1], np.nan)
     for j in np.flatnonzero(above.any(axis=0)):
         k = int(np.argmax(above[:, j]))
-        if k == 0:
-            out[j] = t[0]
+        if k == 0:  # already above: the crossing is not in the frames
             continue
-        a, b = s[k - 1, j], s[k, j]
-        frac = (threshold - a) / (b - a) if b > a else 1.0
-        out[j] = t[k - 1] + frac * (t[k] - t[k - 1])
+        a, b = s[k - 1, j], s[k, j]  # a <= threshold < b
+        out[j] = t[k - 1] + (threshold - a) / (b - a) * (t[k] - t[k - 1])
     return out
 
 
@@ -76,13 +78,15 @@ def fit_arrivals(positions, arrivals, frame_interval: float = 0.0) -> FrontFit:
 
     The speed is resolved when the slowness interval excludes 0 and the arrivals span at
     least two frame intervals (interpolated arrival times within one or two frames carry no
-    speed); otherwise only ``speed_min`` = distance / max(span, frame interval) is given.
+    speed); otherwise only ``speed_min`` = distance / (span + 2 frame intervals) is given:
+    each arrival is read off a crossing between two frames, so the true crossing took at
+    most the span plus a frame at either end.
     """
     from scipy.stats import theilslopes
 
     x, t = np.abs(np.asarray(positions, float) - positions[0]), np.asarray(arrivals, float)
     slow, _, lo, hi = theilslopes(t, x, alpha=0.68)
-    duration = max(float(np.ptp(t)), frame_interval)
+    duration = float(np.ptp(t)) + 2 * frame_interval
     speed_min = float(x.max()) / duration if duration > 0 else math.inf
     if lo <= 0 or np.ptp(t) < 2 * frame_interval:
         return FrontFit(None, None, speed_min, float(slow), (float(lo), float(hi)))
@@ -114,7 +118,8 @@ class Front:
     """One front: ``direction`` +1 forward (+x) or -1 backward; ``extent`` (m) from nucleation
     to the last column reached; ``whole_slider``: it reached the slider's edge (else it was
     arrested there); ``row_speeds``: the same fit per row (None where a row gives none);
-    ``mean_slip``: slip left behind on its columns during the event (m)."""
+    ``mean_slip``: slip left behind on its columns during the event (m); ``truncated``: the
+    event was still slipping in the window's last frame."""
 
     start_time: float
     nucleation_x: float
@@ -129,6 +134,7 @@ class Front:
     columns: int
     row_speeds: list
     event: int
+    truncated: bool
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -142,12 +148,12 @@ def _branch(arrivals: np.ndarray, start: int, step: int) -> list[int]:
     return cols
 
 
-def _row_speeds(t, r, cols, threshold, x, frame) -> list:
+def _row_speeds(t, r, cols, threshold, x, frame, min_columns) -> list:
     speeds = []
     for row in r.transpose(1, 0, 2):  # (y, time, x)
         a = arrival_times(t, row[:, cols], threshold)
         ok = np.isfinite(a)
-        speeds.append(fit_arrivals(x[cols][ok], a[ok], frame).speed if ok.sum() >= 3 else None)
+        speeds.append(fit_arrivals(x[cols][ok], a[ok], frame).speed if ok.sum() >= min_columns else None)
     return speeds
 
 
@@ -166,13 +172,16 @@ def detect_fronts(
 ) -> list[Front]:
     """Fronts in a slip-rate field ``rate`` (time, y, x) on columns ``x`` (m); ``speeds`` has
     c_L, c_T, c_R (:func:`slipsim.analysis.inputs.wave_speeds`)."""
-    check_thresholds(threshold, 1.0)
-    t, r, x = np.asarray(times, float), np.asarray(rate, float), np.asarray(x, float)
+    check_threshold(threshold)
+    t, x = np.asarray(times, float), np.asarray(x, float)
+    r = finite("rate", rate, t)
     column = r.mean(axis=1)
     frame = float(np.median(np.diff(t))) if t.size > 1 else 0.0
     fronts = []
     for n, (i0, i1) in enumerate(episodes((r > threshold).any(axis=(1, 2)), merge_frames)):
-        lo = max(i0 - 1, 0)
+        if i0 == 0:
+            continue  # slipping before the window: its start is not in it
+        lo = i0 - 1
         te, re = t[lo : i1 + 1], r[lo : i1 + 1]
         arrivals = arrival_times(te, column[lo : i1 + 1], threshold)
         if not np.isfinite(arrivals).any():
@@ -199,8 +208,9 @@ def detect_fronts(
                     ),
                     float(slip[cols].mean()),
                     len(cols),
-                    _row_speeds(te, re, cols, threshold, x, frame),
+                    _row_speeds(te, re, cols, threshold, x, frame, min_columns),
                     n,
+                    i1 == t.size - 1,
                 )
             )
     return fronts

@@ -24,7 +24,40 @@ __all__ = [
     "wave_speeds",
     "load_start",
     "uniform",
+    "TooShort",
+    "finite",
+    "check_window",
 ]
+
+
+class TooShort(ConfigError):
+    """A window holds too few samples for a measurement: :func:`~slipsim.analysis.analyze`
+    reports that measurement as null instead of failing."""
+
+
+def finite(name: str, values, times=None) -> np.ndarray:
+    """``values`` as floats; ConfigError naming ``name`` (and the first bad time, when
+    ``times`` index the first axis) if any is NaN or infinite."""
+    a = np.asarray(values, dtype=np.float64)
+    bad = ~np.isfinite(a)
+    if bad.any():
+        where = ""
+        if times is not None and a.ndim:
+            first = int(np.flatnonzero(bad.reshape(a.shape[0], -1).any(axis=1))[0])
+            where = f" at t = {float(np.asarray(times)[first]):.6g} s"
+        raise ConfigError(f"{name}: must be finite (NaN/inf{where})")
+    return a
+
+
+def check_window(times, window: tuple[float, float] | None, what: str = "--window") -> None:
+    """ConfigError naming ``what`` when ``window`` holds none of the recorded ``times``."""
+    times = np.asarray(times, dtype=np.float64)
+    if window is None or in_window(times, window).any():
+        return
+    recorded = f"{times[0]:.4g} to {times[-1]:.4g} s" if times.size else "none"
+    raise ConfigError(
+        f"{what}: no recorded frames in [{window[0]:.4g}, {window[1]:.4g}] s (recorded: {recorded})"
+    )
 
 
 def is_run(obj) -> bool:
@@ -60,10 +93,10 @@ def in_window(times: np.ndarray, window: tuple[float, float] | None) -> np.ndarr
 def uniform(times: np.ndarray, signal: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
     """The signal on a uniform grid of its median spacing (the final frame of a run may be
     off-schedule); returns (times, signal, spacing)."""
-    times = np.asarray(times, dtype=np.float64)
-    signal = np.asarray(signal, dtype=np.float64)
+    times = finite("times", times)
+    signal = finite("signal", signal, times)
     if times.size < 4:
-        raise ConfigError(f"signal: needs at least 4 samples (got {times.size})")
+        raise TooShort(f"window: needs at least 4 samples (got {times.size})")
     dt = float(np.median(np.diff(times)))
     if not dt > 0:
         raise ConfigError("times: must increase")
@@ -84,7 +117,7 @@ def _recorded(run, ds, kind: str, name: str, component: str, window):
         da = da.sel(component=component)
     t = ds.time.values
     m = in_window(t, window)
-    return t[m], da.values[m]
+    return t[m], finite(f"{kind} {name}", da.values[m], t[m])
 
 
 def series_of(run, name: str, component: str = "x", window=None) -> tuple[np.ndarray, np.ndarray]:

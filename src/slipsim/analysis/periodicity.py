@@ -19,6 +19,9 @@ from slipsim.analysis.inputs import in_window, is_run, series_of, uniform
 
 __all__ = ["autocorrelation", "Period", "cycle_period"]
 
+#: Lags searched, as a fraction of the window: beyond half, too few samples overlap.
+MAX_LAG_FRACTION = 0.5
+
 
 def autocorrelation(signal: np.ndarray) -> np.ndarray:
     """Normalised autocorrelation (1 at lag 0) of the mean-free signal, by FFT."""
@@ -61,11 +64,10 @@ def cycle_period(
     quantity: str = "com_velocity",
     window=None,
     min_correlation: float = 0.2,
-    max_lag_fraction: float = 0.5,
 ) -> Period | None:
     """Period of ``signal`` sampled at ``times`` (or of series ``quantity`` of a run), inside
     ``window``; None when the autocorrelation has no peak above ``min_correlation`` within
-    ``max_lag_fraction`` of the window (the signal is not periodic there)."""
+    :data:`MAX_LAG_FRACTION` of the window (the signal is not periodic there)."""
     from scipy.signal import find_peaks
 
     if is_run(times):
@@ -75,7 +77,7 @@ def cycle_period(
     m = in_window(t, window)
     t, s, dt = uniform(t[m], s[m])
     acf = autocorrelation(s)
-    max_lag = int(max_lag_fraction * acf.size)
+    max_lag = int(MAX_LAG_FRACTION * acf.size)
     negative = np.flatnonzero(acf[:max_lag] < 0)
     if negative.size == 0:
         return None

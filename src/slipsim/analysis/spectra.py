@@ -19,7 +19,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from slipsim.analysis.inputs import field_of, in_window, is_run, series_of, uniform
+from slipsim.analysis.inputs import TooShort, field_of, in_window, is_run, series_of, uniform
 from slipsim.errors import ConfigError
 
 __all__ = ["welch_spectrum", "Peak", "Spectrum", "dominant_frequencies", "field_frequencies"]
@@ -32,12 +32,17 @@ def welch_spectrum(times, signal, *, segment_time: float | None = None):
     t = np.asarray(times, dtype=np.float64)
     s = np.asarray(signal, dtype=np.float64)
     if t.size < 8:
-        raise ConfigError(f"window: a spectrum needs at least 8 samples (got {t.size})")
+        raise TooShort(f"window: a spectrum needs at least 8 samples (got {t.size})")
     flat = s.reshape(-1, t.size)
     rows = [uniform(t, row) for row in flat]
     dt = rows[0][2]
     n = rows[0][0].size
-    nperseg = n // 4 if segment_time is None else int(round(segment_time / dt))
+    if segment_time is None:
+        nperseg = n // 4
+        if nperseg < 8:
+            raise TooShort(f"window: the default segments need at least 32 samples (got {n})")
+    else:
+        nperseg = int(round(segment_time / dt))
     if not 8 <= nperseg <= n:
         raise ConfigError(
             f"segment_time: must span 8 samples to the whole window "
@@ -61,7 +66,8 @@ class Peak:
 
 @dataclass(frozen=True)
 class Spectrum:
-    """The strongest peaks (by power) and the spectrum's ``resolution`` (Hz)."""
+    """The first-ranked peaks (by prominence in log-power, see the module doc) and the
+    spectrum's ``resolution`` (Hz)."""
 
     peaks: list[Peak]
     resolution: float
@@ -104,7 +110,7 @@ def dominant_frequencies(
     min_frequency: float | None = None,
     max_frequency: float | None = None,
 ) -> Spectrum:
-    """The ``n`` strongest spectral peaks of ``signal`` (or of a run's series ``quantity``,
+    """The ``n`` first-ranked spectral peaks of ``signal`` (or of a run's series ``quantity``,
     by default the summed normal force ``base_force`` z) inside ``window``."""
     if is_run(times):
         times, signal = series_of(times, quantity, component, window=window)

@@ -13,7 +13,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from slipsim.analysis.inputs import is_run, load_start, series_of
+from slipsim.analysis.inputs import finite, is_run, load_start, series_of
 from slipsim.errors import ConfigError
 
 __all__ = ["SteadyState", "steady_state_time"]
@@ -65,7 +65,8 @@ def steady_state_time(
         raise ConfigError(f"averaging_time: must be > 0 s (got {averaging_time})")
     if not 0 < tolerance < 1:
         raise ConfigError(f"tolerance: must be in (0, 1) (got {tolerance})")
-    t, x = np.asarray(times, dtype=np.float64), np.asarray(com_position, dtype=np.float64)
+    t = finite("times", times)
+    x = finite("com_position", com_position, t)
     criterion = (
         f"mean v_cm,x over every later {averaging_time:.4g} s window within "
         f"±{tolerance:.0%} of vw = {vw:g} m/s"

@@ -7,13 +7,13 @@ from dataclasses import asdict, dataclass, replace
 from slipsim.analysis import events as ev
 from slipsim.analysis.fronts import detect_fronts
 from slipsim.analysis.friction import kinetic_friction, static_friction
-from slipsim.analysis.inputs import field_of, load_start, series_of, wave_speeds
+from slipsim.analysis.inputs import TooShort, check_window, field_of, load_start, series_of, wave_speeds
 from slipsim.analysis.periodicity import cycle_period
 from slipsim.analysis.spectra import dominant_frequencies, field_frequencies
 from slipsim.analysis.steady import steady_state_time
 from slipsim.errors import ConfigError
 
-__all__ = ["Parameters", "analyze", "format_table"]
+__all__ = ["Parameters", "analyze", "slip_analyses", "format_table", "fmt"]
 
 
 @dataclass(frozen=True)
@@ -22,7 +22,8 @@ class Parameters:
 
     ``averaging_time`` None: ten v_cm periods of the run's second half (at most half the
     loaded time; 5 % of it when v_cm is not periodic); ``slip_threshold`` None: 2·vw (0.01 m/s
-    without a piston), or one junction lost for ``slip_quantity = "contacts"``.
+    without a piston), or 0.5 for ``slip_quantity = "contacts"`` (at least one junction lost:
+    the counts are integers).
     """
 
     slip_factor: float = 1.0
@@ -38,8 +39,6 @@ class Parameters:
     slow_fraction: float = 0.1
 
     def __post_init__(self):
-        from slipsim.analysis.events import RATES
-
         checks = [
             ("slip_factor", self.slip_factor > 0, "> 0"),
             ("averaging_time", self.averaging_time is None or self.averaging_time > 0, "> 0 s"),
@@ -47,7 +46,7 @@ class Parameters:
             ("min_correlation", 0 <= self.min_correlation < 1, "in [0, 1)"),
             ("n_frequencies", self.n_frequencies >= 1, ">= 1"),
             ("segment_time", self.segment_time is None or self.segment_time > 0, "> 0 s"),
-            ("slip_quantity", self.slip_quantity in RATES, f"one of {', '.join(RATES)}"),
+            ("slip_quantity", self.slip_quantity in ev.RATES, f"one of {', '.join(ev.RATES)}"),
             ("slip_threshold", self.slip_threshold is None or self.slip_threshold > 0, "> 0"),
             ("global_fraction", 0 < self.global_fraction <= 1, "in (0, 1]"),
             ("min_columns", self.min_columns >= 2, ">= 2"),
@@ -61,16 +60,21 @@ class Parameters:
 def _auto_averaging(run, t0: float) -> float:
     t = run.series.time.values
     half = 0.5 * (t[-1] - t0)
-    p = cycle_period(run, window=(t0 + half, t[-1])) if half > 0 else None
+    try:
+        p = cycle_period(run, window=(t0 + half, t[-1]))
+    except TooShort:
+        p = None
     return min(10 * p.period, half) if p is not None else 0.1 * half  # smooth: a short window will do
 
 
-def _steady_window(run, window, static, steady):
-    """The window of the steady-sliding measurements and what it was chosen by."""
-    t_end = float(run.series.time.values[-1])
+def _steady_window(run, window, static, steady, whole: str | None):
+    """The window of the steady-sliding measurements and what it was chosen by; ``whole``:
+    why the whole run is used when no window is given (None: there is loaded time)."""
+    t_first, t_end = float(run.series.time.values[0]), float(run.series.time.values[-1])
     if window is not None:  # clipped to the run, so that an open end stays finite
-        t_first = float(run.series.time.values[0])
         return (max(window[0], t_first), min(window[1], t_end)), "--window"
+    if whole is not None:
+        return (t_first, t_end), f"whole run ({whole})"
     if steady is not None and steady.time is not None:
         return (steady.time, t_end), "steady_state_time to the end"
     if static is not None and static.slip_time is not None:
@@ -79,26 +83,37 @@ def _steady_window(run, window, static, steady):
 
 
 def _maybe(fn, *args, **kwargs):
-    """fn(...).as_dict(), or None when the window is too short for it."""
+    """fn(...).as_dict(), or None when the window is too short for it (any other error is
+    the user's, and is raised)."""
     try:
         out = fn(*args, **kwargs)
-    except ConfigError:
+    except TooShort:
         return None
     return None if out is None else out.as_dict()
 
 
-def _slip_analyses(run, window, p: Parameters, speeds):
+def _with_threshold(p: Parameters, vw: float) -> Parameters:
+    """``p`` with its default slip threshold filled in (see :class:`Parameters`)."""
+    if p.slip_threshold is not None:
+        return p
+    default = 0.5 if p.slip_quantity == "contacts" else 2.0 * vw if vw > 0 else 0.01
+    return replace(p, slip_threshold=default)
+
+
+def slip_analyses(run, window, params: Parameters = Parameters()) -> tuple[list[dict], list[dict]]:
+    """(slip events, fronts) of ``run`` inside ``window``, as dicts: the part of
+    :func:`analyze` that reads the fields."""
     if not run.fields.data_vars:
         return [], []
+    p = _with_threshold(params, float(run.derived["vw"]))
     t, x, y, rate = ev.slip_rate(run, p.slip_quantity, window)
     disp = None
     if "displacement" in run.fields:
         _, _, _, disp = field_of(run, "displacement", window=window)
-    threshold = p.slip_threshold
-    kw = dict(threshold=threshold, merge_frames=1, displacement=disp)
+    kw = dict(threshold=p.slip_threshold, merge_frames=1, displacement=disp)
     events = ev.slip_events(t, x, y, rate, global_fraction=p.global_fraction, **kw)
     fronts = detect_fronts(
-        t, x, y, rate, speeds=speeds, min_columns=p.min_columns, slow_fraction=p.slow_fraction, **kw
+        t, x, y, rate, speeds=wave_speeds(run), min_columns=p.min_columns, slow_fraction=p.slow_fraction, **kw
     )
     return [e.as_dict() for e in events], [f.as_dict() for f in fronts]
 
@@ -115,11 +130,19 @@ def analyze(run, window: tuple[float, float] | None = None, params: Parameters =
         )
     vw, weight = float(run.derived["vw"]), float(run.derived["weight"])
     t0 = load_start(run)
-    if params.slip_threshold is None:
-        default = 1.0 if params.slip_quantity == "contacts" else 2.0 * vw if vw > 0 else 0.01
-        params = replace(params, slip_threshold=default)
+    params = _with_threshold(params, vw)
     speeds = wave_speeds(run)
     t_all = run.series.time.values
+    check_window(t_all, window)
+    # what cannot be measured on this run, and why
+    skipped: dict[str, str] = {}
+    whole = "no piston" if vw <= 0 else None
+    if whole is None and t_all[-1] <= t0:
+        whole = f"the run ends before the piston starts at {t0:g} s"
+    if whole is not None:  # no piston force to measure friction by, no sliding
+        skipped["mu_static"] = skipped["steady_state_time"] = skipped["mu_kinetic"] = whole
+    if weight <= 0:
+        skipped["mu_static"] = skipped["mu_kinetic"] = "no weight (load.gravity = 0): mu = F/W undefined"
     out: dict = {
         "run": str(run.path),
         "shape": list(run.shape),
@@ -130,19 +153,19 @@ def analyze(run, window: tuple[float, float] | None = None, params: Parameters =
         "wave_speeds": asdict(speeds),
         "parameters": asdict(params),
     }
-    if vw > 0:
-        static = static_friction(run, slip_factor=params.slip_factor)
+    static = None if "mu_static" in skipped else static_friction(run, slip_factor=params.slip_factor)
+    steady = None
+    if "steady_state_time" not in skipped:
         averaging = params.averaging_time or _auto_averaging(run, t0)
         steady = steady_state_time(run, averaging_time=averaging, tolerance=params.tolerance)
-    else:
-        static = steady = None
+    out["skipped"] = skipped
     out["mu_static"] = static.mu_static if static else None
     out["static_friction"] = static.as_dict() if static else None
     out["global_slip"] = bool(static and static.global_slip)
     out["steady_state_time"] = steady.as_dict() if steady else None
-    win, why = _steady_window(run, window, static, steady)
+    win, why = _steady_window(run, window, static, steady, whole)
     out["window"] = {"start": float(win[0]), "end": float(win[1]), "chosen_by": why}
-    out["mu_kinetic"] = _maybe(kinetic_friction, run, window=win)
+    out["mu_kinetic"] = None if "mu_kinetic" in skipped else _maybe(kinetic_friction, run, window=win)
     out["mu_base"] = _mu_base(run, win)
     out["cycle_period"] = {
         q: _maybe(cycle_period, run, quantity=q, window=win, min_correlation=params.min_correlation)
@@ -155,7 +178,7 @@ def analyze(run, window: tuple[float, float] | None = None, params: Parameters =
         if "normal_force" in run.fields
         else None,
     }
-    out["slip_events"], out["fronts"] = _slip_analyses(run, win, params, speeds)
+    out["slip_events"], out["fronts"] = slip_analyses(run, win, params)
     return out
 
 
@@ -166,8 +189,9 @@ def _mu_base(run, win):
     return float(-fx.mean() / fz.mean()) if fz.size and fz.mean() != 0 else None
 
 
-def _num(v, fmt=".4g", unit=""):
-    return "–" if v is None else f"{v:{fmt}}{unit}"
+def fmt(value, spec: str = ".4g", unit: str = "") -> str:
+    """A number for a table, '–' for None."""
+    return "–" if value is None else f"{value:{spec}}{unit}"
 
 
 def _pm(d, key="period", err="uncertainty", unit=" s"):
@@ -178,7 +202,7 @@ def _peaks(spec):
     if spec is None:
         return "–"
     return (
-        ", ".join(f"{p['frequency']:.4g} Hz" for p in spec["peaks"])
+        (", ".join(f"{p['frequency']:.4g} Hz" for p in spec["peaks"]) or "no peak")
         + f" (resolution {spec['resolution']:.3g} Hz)"
     )
 
@@ -194,7 +218,7 @@ def format_table(result: dict, max_rows: int = 10) -> str:
             "mu_static",
             "no global slip"
             if st and not st["global_slip"]
-            else _num(result["mu_static"])
+            else fmt(result["mu_static"])
             + (
                 f" at t = {st['peak_time']:.4g} s, slip at {st['slip_time']:.4g} s"
                 if st and st["global_slip"]
@@ -205,7 +229,7 @@ def format_table(result: dict, max_rows: int = 10) -> str:
             "mu_kinetic",
             "–" if mk is None else f"{mk['mean']:.4g} ± {mk['std']:.2g} (std, {mk['samples']} samples)",
         ),
-        ("mu_base", _num(result["mu_base"])),
+        ("mu_base", fmt(result["mu_base"])),
         (
             "steady_state_time",
             "–"
@@ -219,15 +243,22 @@ def format_table(result: dict, max_rows: int = 10) -> str:
         ("frequencies particle F_n", _peaks(result["frequencies"]["particle_normal_force"])),
         ("wave speeds", ", ".join(f"{k} = {v:.4g} m/s" for k, v in result["wave_speeds"].items())),
     ]
+    rows = [(k, f"– ({result['skipped'][k]})" if k in result["skipped"] else v) for k, v in rows]
     evs = result["slip_events"]
-    rows.append(("slip_events", f"{len(evs)} ({sum(e['global_slip'] for e in evs)} global)"))
+    rows.append(
+        (
+            "slip_events",
+            f"{len(evs)} ({sum(e['global_slip'] for e in evs)} global, "
+            f"{sum(e['truncated'] for e in evs)} truncated by the window)",
+        )
+    )
     width = max(len(k) for k, _ in rows)
     lines = [f"{k:<{width}}  {v}" for k, v in rows]
     for e in evs[:max_rows]:
         lines.append(
             f"  {e['start_time']:.5g}-{e['end_time']:.5g} s  x0 = {e['nucleation_x']:.3g} m  "
             f"area {e['area_fraction']:.0%}  {'global' if e['global_slip'] else 'local'}  "
-            f"slip {e['mean_slip']:.3g} m"
+            f"slip {e['mean_slip']:.3g} m{'  truncated' if e['truncated'] else ''}"
         )
     fronts = result["fronts"]
     lines.append(f"{'fronts':<{width}}  {len(fronts)}")
@@ -241,6 +272,7 @@ def format_table(result: dict, max_rows: int = 10) -> str:
             f"  t = {f['start_time']:.5g} s  x0 = {f['nucleation_x']:.3g} m  "
             f"{'forward' if f['direction'] > 0 else 'backward'}  {speed}  {f['type']}  "
             f"extent {f['extent']:.3g} m{' (whole slider)' if f['whole_slider'] else ' (arrested)'}"
+            f"{'  truncated' if f['truncated'] else ''}"
         )
     more = max(len(evs), len(fronts)) - max_rows
     if more > 0:

@@ -192,6 +192,14 @@ def rayleigh_speed(k1: float, k2: float, l0: float, m0: float) -> float:
     return l0 * math.sqrt(k2 / m0) * math.sqrt(0.5 * (lo + hi))
 
 
+def required_base_length(cfg: "SimulationConfig", d: Derived) -> int:
+    """The smallest ``base.length`` on which the piston does not push the slider's leading
+    edge past the end of the base before the run ends."""
+    # the leading column starts x = nx*l0 from the base's first particle and loses its
+    # support half a spacing beyond the last one (x = (base_nx - 1)*l0)
+    return math.ceil(d.nx + 0.5 + d.vw * max(d.steps * d.dt - cfg.run.settle_time, 0.0) / d.l0)
+
+
 def calibration_warnings(cfg: "SimulationConfig", d: Derived) -> list[str]:
     """One line per violated calibration rule of the thesis (empty when all hold)."""
     w: list[str] = []
@@ -228,12 +236,9 @@ def calibration_warnings(cfg: "SimulationConfig", d: Derived) -> list[str]:
             "the base (thesis §6.7)"
         )
     if base_on and piston_on and d.vw > 0:
-        # the leading column starts x = nx*l0 from the base's first particle and loses
-        # its support half a spacing beyond the last one (x = (base_nx - 1)*l0)
-        room = (d.base_nx - 0.5 - d.nx) * d.l0
-        t_off = cfg.run.settle_time + room / d.vw
-        if d.steps * d.dt > t_off:
-            need = math.ceil(d.nx + 0.5 + d.vw * max(d.steps * d.dt - cfg.run.settle_time, 0.0) / d.l0)
+        need = required_base_length(cfg, d)
+        if d.base_nx < need:
+            t_off = cfg.run.settle_time + (d.base_nx - 0.5 - d.nx) * d.l0 / d.vw
             w.append(
                 f"base.length = {d.base_nx}: the piston pushes the slider's leading edge past "
                 f"the end of the base at t = {t_off:.3g} s, before the run ends; the run "

@@ -16,7 +16,6 @@ from pathlib import Path
 __all__ = [
     "CHOSEN",
     "Row",
-    "fmt",
     "simulate",
     "sweep",
     "markdown_table",
@@ -46,11 +45,6 @@ class Row:
     thesis: str
     slipsim: str
     note: str
-
-
-def fmt(value, spec: str = ".3g", unit: str = "") -> str:
-    """A number for a table, '–' for None."""
-    return "–" if value is None else f"{value:{spec}}{unit}"
 
 
 def _finished(out: Path, cfg) -> object | None:

@@ -14,20 +14,17 @@ from statistics import median
 
 from slipsim.analysis.inputs import load_start
 from slipsim.analysis.spectra import dominant_frequencies, field_frequencies
-from slipsim.analysis.summary import Parameters, analyze
+from slipsim.analysis.summary import Parameters, analyze, fmt, slip_analyses
 from slipsim.errors import SlipsimError
 from slipsim.studies.common import (
     CHOSEN,
     Row,
-    fmt,
     save_figures,
     markdown_table,
     simulate,
     sweep,
     write_outputs,
 )
-
-VARIANTS = CHOSEN
 
 #: Slip-rate thresholds (multiples of vw) tried for the region-1 front.
 THRESHOLDS = (0.5, 1.0, 2.0, 5.0)
@@ -37,13 +34,18 @@ BAND = (20.0, 200.0)
 
 
 def regions(run) -> tuple[tuple[float, float], tuple[float, float]]:
-    """(region 1, region 2) windows: split at the end of the first global slip event."""
-    r = analyze(run, (load_start(run), float(run.series.time.values[-1])))
-    first = next((e for e in r["slip_events"] if e["global_slip"]), None)
+    """(region 1, region 2) windows: region 1 ends with the last slipping frame of the first
+    global slip event, region 2 starts at the next field frame (one that no longer slips)."""
+    t_end = float(run.series.time.values[-1])
+    events, _ = slip_analyses(run, (load_start(run), t_end))
+    first = next((e for e in events if e["global_slip"]), None)
     if first is None:
         raise SlipsimError("onset study: the run has no global slip, so no region 1")
     t1 = first["end_time"]
-    return (load_start(run), t1), (t1, float(run.series.time.values[-1]))
+    later = run.fields.time.values[run.fields.time.values > t1]
+    if later.size == 0:
+        raise SlipsimError("onset study: the first global slip runs to the end, so no region 2")
+    return (load_start(run), t1), (float(later[0]), t_end)
 
 
 def _speeds(fronts) -> list[float]:
@@ -55,8 +57,8 @@ DETACHMENT = 0.5
 
 
 def _first_front(run, region, threshold, quantity="velocity"):
-    r = analyze(run, region, Parameters(slip_quantity=quantity, slip_threshold=threshold))
-    fronts = sorted((f for f in r["fronts"] if f["speed"] is not None), key=lambda f: f["start_time"])
+    _, fronts = slip_analyses(run, region, Parameters(slip_quantity=quantity, slip_threshold=threshold))
+    fronts = sorted((f for f in fronts if f["speed"] is not None), key=lambda f: f["start_time"])
     return fronts[0] if fronts else None
 
 
@@ -85,20 +87,20 @@ def measure(run) -> dict:
     vw = float(run.derived["vw"])
     reg1, reg2 = regions(run)
     full = analyze(run)
-    r2 = analyze(run, reg2)
+    events2, fronts2 = slip_analyses(run, reg2)
     fronts1 = {f"{k:g}*vw": _first_front(run, reg1, k * vw) for k in THRESHOLDS}
     period = full["cycle_period"]["com_velocity"]
-    speeds2 = _speeds(r2["fronts"])
+    speeds2 = _speeds(fronts2)
     return {
         "region_1": reg1,
         "region_2": reg2,
         "front_1": fronts1["2*vw"],
         "front_1_by_threshold": fronts1,
         "detachment_1": _first_front(run, reg1, DETACHMENT, "contacts"),
-        "fronts_2": len(r2["fronts"]),
+        "fronts_2": len(fronts2),
         "fronts_2_resolved": len(speeds2),
         "front_speed_2_median": median(speeds2) if speeds2 else None,
-        "front_types_2": sorted({f["type"] for f in r2["fronts"]}),
+        "front_types_2": sorted({f["type"] for f in fronts2}),
         "frequencies_1": _peaks(run, reg1),
         "frequencies_2": _peaks(run, reg2),
         "cycle_period": period["period"] if period else None,
@@ -106,8 +108,9 @@ def measure(run) -> dict:
         "cycle_uncertainty": period["uncertainty"] if period else None,
         "mu_static": full["mu_static"],
         "mu_kinetic": full["mu_kinetic"]["mean"] if full["mu_kinetic"] else None,
-        "slip_events_2": len(r2["slip_events"]),
-        "global_slips_2": sum(e["global_slip"] for e in r2["slip_events"]),
+        "slip_events_2": len(events2),
+        "global_slips_2": sum(e["global_slip"] for e in events2),
+        "truncated_2": sum(e["truncated"] for e in events2),
         "wave_speeds": full["wave_speeds"],
         "analysis": full,
     }
@@ -191,7 +194,8 @@ def _rows(m: dict, dt: float) -> list[Row]:
         Row(
             "slip events in region 2",
             "–",
-            f"{m['slip_events_2']} ({m['global_slips_2']} global)",
+            f"{m['slip_events_2']} ({m['global_slips_2']} global"
+            + (f", {m['truncated_2']} cut off by the run's end)" if m["truncated_2"] else ")"),
             "local events that did not become global ones are the precursors",
         ),
     ]
@@ -243,12 +247,12 @@ def run_study(
     sens = {}
     if sensitivity:
         short = [f"run.time={sensitivity_time}"] if sensitivity_time else []
-        sens = sweep("onset", short, VARIANTS, out / "sensitivity", measure, force=force, quiet=quiet)
+        sens = sweep("onset", short, CHOSEN, out / "sensitivity", measure, force=force, quiet=quiet)
     rows = _rows(main, float(run.derived["dt"]))
     figures = _figures(out, run, main["region_1"])
     notes = (
         "Main run: preset `onset`. Region 1: piston start to the end of the first global slip; "
-        "region 2: the rest. See docs/studies.md for the discussion."
+        "region 2: the rest, from the next field frame on. See docs/studies.md for the discussion."
     )
     data = {"study": "onset", "main": main, "sensitivity": sens}
     write_outputs(

@@ -6,14 +6,13 @@ fluctuations, and that v_cm and the contact population repeat a cycle of about 0
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
-from slipsim.analysis.summary import analyze
+from slipsim.analysis.inputs import series_of
+from slipsim.analysis.summary import analyze, fmt
 from slipsim.studies.common import (
     CHOSEN,
     Row,
-    fmt,
     save_figures,
     markdown_table,
     simulate,
@@ -29,8 +28,7 @@ def measure(run) -> dict:
     """The numbers the study compares: friction, steady state, cycles, v_cm fluctuation."""
     r = analyze(run)
     win = (r["window"]["start"], r["window"]["end"])
-    v = run.series.com_velocity.sel(component="x")
-    v = v.where((v.time >= win[0]) & (v.time <= win[1]), drop=True).values
+    _, v = series_of(run, "com_velocity", window=win)
     period = r["cycle_period"]["com_velocity"]
     contacts = r["cycle_period"]["contacts"]
     return {
@@ -48,6 +46,7 @@ def measure(run) -> dict:
         "v_cm_max": float(v.max()) if v.size else None,
         "slip_events": len(r["slip_events"]),
         "global_slips": sum(e["global_slip"] for e in r["slip_events"]),
+        "truncated_slips": sum(e["truncated"] for e in r["slip_events"]),
         "analysis": r,
     }
 
@@ -96,7 +95,8 @@ def _rows(m: dict, vw: float, l0: float) -> list[Row]:
         Row(
             "slip events",
             "–",
-            f"{m['slip_events']} ({m['global_slips']} global)",
+            f"{m['slip_events']} ({m['global_slips']} global"
+            + (f", {m['truncated_slips']} cut off by the window)" if m["truncated_slips"] else ")"),
             "global: the slip covered ≥ 90 % of the interface (area of the others in study.json)",
         ),
     ]
@@ -120,12 +120,14 @@ def _sensitivity(results: dict) -> str:
 
 def base_for(time: float) -> list[str]:
     """``base.length`` override when the preset's base (5 nx, enough for its 3 s) is too short
-    for ``time``: the slider travels vw·time, plus 10 l0 of margin."""
-    from slipsim.model.derived import derive
+    for ``time``: what the run needs, plus 10 l0 of margin (the slider overshoots the piston
+    in each slip)."""
+    from slipsim.model.derived import derive, required_base_length
     from slipsim.model.parameters import load_config
 
-    d = derive(load_config("thesis", [f"run.time={time}"]))
-    needed = d.nx + math.ceil(d.vw * time / d.l0) + 10
+    cfg = load_config("thesis", [f"run.time={time}"])
+    d = derive(cfg)
+    needed = required_base_length(cfg, d) + 10
     return [f"base.length={needed}"] if needed > d.base_nx else []
 
 
