@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import Recorder, bar_wave_speed_2x2, make_config
+from helpers import Recorder, bar_wave_speed_2x2, make_config
 from slipsim.engine.simulation import Simulation
 from slipsim.model.derived import derive
 

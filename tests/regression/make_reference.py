@@ -10,7 +10,7 @@ sys.path.insert(0, str(HERE.parent))
 
 import numpy as np  # noqa: E402
 
-from conftest import Recorder, make_config  # noqa: E402
+from helpers import Recorder, make_config  # noqa: E402
 from slipsim.engine.simulation import Simulation  # noqa: E402
 
 #: The regression case: the thesis preset, smaller, every interaction active.

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import Recorder, make_config
+from helpers import Recorder, make_config
 from slipsim.engine.reference import reference_forces
 from slipsim.engine.simulation import Simulation
 from slipsim.interactions import contacts, springs

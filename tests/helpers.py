@@ -1,0 +1,52 @@
+"""Helpers shared by the test modules (``from helpers import ...``): small configurations
+built from the defaults plus overrides, an in-memory reporter, lattice wave speeds."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from slipsim.model.parameters import load_config
+
+
+def bar_wave_speed_2x2(d):
+    """Long-wave speed of a free 2×2 bar along x: per layer, uniaxial strain ε with the
+    lateral strain relaxed (ε_t = −k2 ε/(k1 + 2k2)) stores E = ½ K (l0 ε)² with
+    K = 4k1 + 4k2 (1 + e)² + 4 (k1 + k2) e², e = ε_t/ε; four particles per layer."""
+    k1, k2 = d.k1, d.k2
+    e = -k2 / (k1 + 2 * k2)
+    stiffness = 4 * k1 + 4 * k2 * (1 + e) ** 2 + 4 * (k1 + k2) * e ** 2
+    return d.l0 * math.sqrt(stiffness / (4 * d.m0))
+
+
+def make_config(*overrides, source=None):
+    """A validated configuration: ``source`` (None = defaults) with ``section.key=value`` overrides."""
+    return load_config(source, list(overrides))
+
+
+class Recorder:
+    """A reporter keeping every series frame in memory (schedule: every ``every`` steps)."""
+
+    def __init__(self, every=1, fields=False, positions=False):
+        self.every = every
+        self.want_fields = fields
+        self.want_positions = positions
+        self.steps, self.series, self.fields, self.positions, self.velocities = [], [], [], [], []
+
+    def next_step(self, step):
+        return -(-step // self.every) * self.every
+
+    def report(self, frame, final=False):
+        self.steps.append(frame.step)
+        self.series.append(frame.series())
+        if self.want_fields:
+            self.fields.append(frame.fields())
+        if self.want_positions:
+            self.positions.append(frame.positions())
+            self.velocities.append(frame.velocities())
+
+    def close(self):
+        pass
+
+    def column(self, name):
+        return np.array([s[name] for s in self.series])
