@@ -92,6 +92,20 @@ def test_system_at_fixes_colour_limits_across_the_times_of_a_set(run, tmp_path):
         assert pixel_std(save(f, tmp_path / "system")) > MIN_PIXEL_STD
 
 
+def test_system_at_by_default_follows_the_last_global_slip_from_stick_to_stick(run):
+    from slipsim.analysis.summary import slip_analyses
+
+    slip = [e for e in slip_analyses(run, None)[0] if e["global_slip"] and not e["truncated"]][-1]
+    t = run.fields.time.values
+    frame = float(np.median(np.diff(t)))
+    times = [float(f.get_label()) for f in viz.system_at(run)]
+    assert times == sorted(times) and len(times) >= 3
+    assert times[0] == pytest.approx(slip["start_time"] - frame)        # before: still stuck
+    assert slip["start_time"] in times                                    # nucleation
+    assert times[-1] == pytest.approx(slip["end_time"] + frame)         # after: stuck again
+    assert all(slip["start_time"] - 1.5 * frame < x < slip["end_time"] + 1.5 * frame for x in times)
+
+
 def test_per_frame_colour_scales_are_only_on_request_and_labelled(run):
     figs = viz.system_at(run, [0.004, 0.0178], per_frame=True)
     speeds = [_map_images(f)["speed |v|"].get_clim() for f in figs]

@@ -131,10 +131,23 @@ def frames_at(times_coord, times) -> list[int]:
     return out
 
 
-def default_times(times_coord, n: int = 4) -> list[float]:
-    """``n`` recorded times spread over the run (the last frame included)."""
-    t = np.asarray(times_coord, dtype=float)
-    idx = np.unique(np.linspace(0, t.size - 1, n + 1)[1:].round().astype(int))
+def default_times(run, n: int = 4) -> list[float]:
+    """Field frames for "the system at t" when none are asked for: through the last complete
+    global slip (the frame before it, its first, its middle, the frame after), as in thesis
+    Figs. 8.6-8.9; without one, ``n`` times spread over the run (the last frame included)."""
+    from slipsim.analysis.summary import slip_analyses
+
+    t = run.fields.time.values
+    try:
+        events = slip_analyses(run, None)[0]
+    except ConfigError:   # e.g. non-finite fields: no events to follow
+        events = []
+    slips = [e for e in events if e["global_slip"] and not e["truncated"]]
+    if slips:
+        i0, i1 = np.searchsorted(t, (slips[-1]["start_time"], slips[-1]["end_time"]))
+        idx = sorted({max(i0 - 1, 0), i0, (i0 + i1) // 2, min(i1 + 1, t.size - 1)})
+    else:
+        idx = np.unique(np.linspace(0, t.size - 1, n + 1)[1:].round().astype(int))
     return [float(t[i]) for i in idx]
 
 

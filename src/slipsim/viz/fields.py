@@ -63,7 +63,7 @@ def draw_map(ax, run, values, name, limits, title=None):
 def system_at(run, times=None, limits=None, per_frame=False, fields=SYSTEM_FIELDS) -> list:
     data = {name: bottom_field(run, name) for name in fields}
     ftimes = run.fields.time.values
-    times = list(times) if times is not None else default_times(ftimes)
+    times = list(times) if times is not None else default_times(run)
     idx = list(dict.fromkeys(frames_at(ftimes, times)))  # one figure per frame
     fixed = {name: color_limits(data[name].values[idx], BOTTOM[name][2]) for name in fields}
     fixed.update(limits or {})
