@@ -18,6 +18,8 @@ __all__ = [
     "Row",
     "simulate",
     "sweep",
+    "event_counts",
+    "events_cell",
     "markdown_table",
     "comparison_table",
     "write_outputs",
@@ -111,6 +113,18 @@ def sweep(
         )
         results[name] = {k: v for k, v in measure(run).items() if k != "analysis"}
     return results
+
+
+def event_counts(events: list[dict]) -> tuple[int, int, int]:
+    """(slip events, global ones, ones cut off by the window) of an analysis's event list."""
+    return (len(events), sum(e["global_slip"] for e in events),
+            sum(e["truncated"] for e in events))
+
+
+def events_cell(n: int, n_global: int, n_truncated: int, cut_by: str) -> str:
+    """Table cell '20 (7 global)', with ', 1 cut off by <cut_by>' when some were."""
+    cut = f", {n_truncated} cut off by {cut_by}" if n_truncated else ""
+    return f"{n} ({n_global} global{cut})"
 
 
 def markdown_table(header: list[str], rows: list[list[str]]) -> str:

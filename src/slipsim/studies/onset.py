@@ -19,6 +19,8 @@ from slipsim.errors import SlipsimError
 from slipsim.studies.common import (
     CHOSEN,
     Row,
+    event_counts,
+    events_cell,
     save_figures,
     markdown_table,
     simulate,
@@ -108,9 +110,7 @@ def measure(run) -> dict:
         "cycle_uncertainty": period["uncertainty"] if period else None,
         "mu_static": full["mu_static"],
         "mu_kinetic": full["mu_kinetic"]["mean"] if full["mu_kinetic"] else None,
-        "slip_events_2": len(events2),
-        "global_slips_2": sum(e["global_slip"] for e in events2),
-        "truncated_2": sum(e["truncated"] for e in events2),
+        **dict(zip(("slip_events_2", "global_slips_2", "truncated_2"), event_counts(events2))),
         "wave_speeds": full["wave_speeds"],
         "analysis": full,
     }
@@ -194,8 +194,7 @@ def _rows(m: dict, dt: float) -> list[Row]:
         Row(
             "slip events in region 2",
             "–",
-            f"{m['slip_events_2']} ({m['global_slips_2']} global"
-            + (f", {m['truncated_2']} cut off by the run's end)" if m["truncated_2"] else ")"),
+            events_cell(m["slip_events_2"], m["global_slips_2"], m["truncated_2"], "the run's end"),
             "local events that did not become global ones are the precursors",
         ),
     ]

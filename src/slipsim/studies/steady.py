@@ -13,6 +13,8 @@ from slipsim.analysis.summary import analyze, fmt
 from slipsim.studies.common import (
     CHOSEN,
     Row,
+    event_counts,
+    events_cell,
     save_figures,
     markdown_table,
     simulate,
@@ -44,9 +46,7 @@ def measure(run) -> dict:
         "v_cm_mean": float(v.mean()) if v.size else None,
         "v_cm_std": float(v.std()) if v.size else None,
         "v_cm_max": float(v.max()) if v.size else None,
-        "slip_events": len(r["slip_events"]),
-        "global_slips": sum(e["global_slip"] for e in r["slip_events"]),
-        "truncated_slips": sum(e["truncated"] for e in r["slip_events"]),
+        **dict(zip(("slip_events", "global_slips", "truncated_slips"), event_counts(r["slip_events"]))),
         "analysis": r,
     }
 
@@ -95,8 +95,7 @@ def _rows(m: dict, vw: float, l0: float) -> list[Row]:
         Row(
             "slip events",
             "–",
-            f"{m['slip_events']} ({m['global_slips']} global"
-            + (f", {m['truncated_slips']} cut off by the window)" if m["truncated_slips"] else ")"),
+            events_cell(m["slip_events"], m["global_slips"], m["truncated_slips"], "the window"),
             "global: the slip covered ≥ 90 % of the interface (area of the others in study.json)",
         ),
     ]
