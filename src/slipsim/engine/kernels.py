@@ -66,6 +66,7 @@ N_ACC = 5
 @law
 def _bond(px, py, pz, ux, uy, uz, b, on, k, rest, eta, xi, yi, zi, vxi, vyi, vzi):
     """One spring seen from particle i (neighbour slot b); zero when the neighbour is absent."""
+    b = np.uint64(b)   # unsigned: no negative-index wraparound, so the loads stay contiguous
     dvx = ux[b] - vxi
     dvy = uy[b] - vyi
     dvz = uz[b] - vzi
@@ -93,7 +94,8 @@ def _lattice_force(px, py, pz, ux, uy, uz, a, m, sp):
     Returns (elastic x, y, z, damping x, y, z, dissipation rate Σ ½ η |Δv|²).  Written out
     bond by bond so that the loop over particles around it vectorises.
     """
-    xi, yi, zi, vxi, vyi, vzi = px[a], py[a], pz[a], ux[a], uy[a], uz[a]
+    u = np.uint64(a)
+    xi, yi, zi, vxi, vyi, vzi = px[u], py[u], pz[u], ux[u], uy[u], uz[u]
     k1, k2, r1, r2, e1, e2 = sp.k1, sp.k2, sp.rest1, sp.rest2, sp.eta1, sp.eta2
     s = _bond(px, py, pz, ux, uy, uz, a + sp.o0, m & 1, k1, r1, e1,
               xi, yi, zi, vxi, vyi, vzi)
@@ -142,6 +144,7 @@ def _kick_drift(px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, a, fx, fy, fz, g
     finite (NaN fails every comparison, so one test catches both).  One-dimensional
     views and no branches: the loop over particles around it vectorises.
     """
+    a = np.uint64(a)
     xi, yi, zi = px[a], py[a], pz[a]
     vxi, vyi, vzi = ux[a], uy[a], uz[a]
     fx += face * piston_force(xi, xw, prm.kw)
