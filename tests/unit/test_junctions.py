@@ -32,11 +32,12 @@ class OneJunction:
         self.jl = np.full(8, -1, dtype=np.int64)
         self.broken = np.full(4, -1, dtype=np.int64)
         self.n_broken = 0
+        self.last_search = np.full(4, -1.0)
 
-    def at(self, height):
+    def at(self, height, x=0.0, y=0.0):
         fx, fy, fz, n, loss, self.n_broken, err = _junctions(
-            0.0, 0.0, height, self.prm, self.base, self.grid.start, self.grid.items, self.jl,
-            self.broken, self.n_broken)
+            x, y, height, self.prm, self.base, self.grid.start, self.grid.items, self.jl,
+            self.broken, self.n_broken, self.last_search)
         return fz, n, loss, err
 
 
@@ -89,6 +90,48 @@ def test_critical_force_without_irreversible_lets_the_junction_form_again():
     j.at(0.95 * L0)
     assert j.at(1.15 * L0)[1] == 0
     assert j.at(0.9 * L0)[1] == 1
+
+
+def test_search_is_skipped_only_while_no_base_particle_can_come_within_l0():
+    j = OneJunction()
+    assert j.at(1.3 * L0)[1] == 0
+    x, y, z, clear2 = j.last_search
+    assert (x, y, z) == (0.0, 0.0, 1.3 * L0)
+    # the base particle is 0.3 l0 beyond l0, the cell edge 0 away (the particle sits on
+    # one): nothing can be promised, so it searches again next step
+    assert clear2 == -1.0
+    # inside its cell, 0.2 l0 from the edges, the promise is the smaller of the distance
+    # beyond l0 to the base particle and the distance to the cell's edge
+    j = OneJunction()
+    side = 0.2 * L0
+    j.at(1.1 * L0, x=side, y=side)
+    clear = np.sqrt(1.1 ** 2 + 2 * 0.2 ** 2) * L0 - L0
+    assert clear < side
+    assert np.sqrt(j.last_search[3]) == pytest.approx(clear, rel=1e-6)
+    # a move within the margin does not search (the stored point stays), one past it does
+    # and forms the junction
+    assert j.at(1.1 * L0 - 0.9 * clear, x=side, y=side)[1] == 0
+    assert j.last_search[2] == 1.1 * L0
+    assert j.at(0.95 * L0, x=side, y=side)[1] == 1
+    assert j.last_search[2] == 0.95 * L0
+
+
+def test_skipping_the_junction_search_gives_bit_for_bit_the_run_that_searches_every_step():
+    cfg = make_config("slider.nx=8", "slider.ny=6", "slider.nz=3", "piston.velocity=1.0",
+                      "run.settle_time=0.002", source="thesis")
+    skipping, searching = Simulation(cfg), Simulation(cfg)
+    skipping.advance(1500)
+    for _ in range(1500):
+        searching.system.junction_search[:, 3] = -1.0      # forget every promise
+        searching.advance(1)
+    searched = skipping.system.junction_search
+    assert (searched[:, 3] > 0).mean() > 0.5                 # the skip was in use
+    assert skipping.system.contact_count.sum() > 0
+    moved = (skipping.system.lattice(skipping.system.pos, 0)[0]
+             - skipping.system.initial_positions[:, 0].reshape(3, 6, 8))
+    assert moved.mean() > 0.5 * skipping.derived.l0                      # it slid
+    for name in ("pos", "vel", "junctions", "contact_force", "acc"):
+        assert np.array_equal(getattr(skipping.system, name), getattr(searching.system, name))
 
 
 def test_a_junction_driven_into_the_base_is_reported():

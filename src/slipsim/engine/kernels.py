@@ -169,11 +169,15 @@ def _kick_drift(px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, a, fx, fy, fz, g
 
 
 @law
-def _junctions(x, y, z, prm, base, cell_start, cell_items, jl, broken, nb_broken):
+def _junctions(x, y, z, prm, base, cell_start, cell_items, jl, broken, nb_broken, last):
     """Update the junctions of one bottom particle and return their elastic force.
 
     ``jl`` holds its junctions' base indices (−1 = free); ``broken`` the base particles
-    it may never join again.  Returns (fx, fy, fz, count, break_loss, n_broken, error).
+    it may never join again.  ``last`` = (x, y, z, ρ²) of the last search for new
+    junctions: every base particle it could join was then farther than l0 + ρ, so
+    while it stays within ρ of that point and no junction breaks, no junction can form
+    and the search is skipped (the result is the same as searching every step).
+    Returns (fx, fy, fz, count, break_loss, n_broken, error).
     """
     l0 = prm.l0
     kb = prm.kb
@@ -183,11 +187,13 @@ def _junctions(x, y, z, prm, base, cell_start, cell_items, jl, broken, nb_broken
     loss = 0.0
     err = 0
     n = 0
+    had = 0
     # existing junctions: keep, or break past the reach or the critical tension
     for q in range(jl.shape[0]):
         j = jl[q]
         if j < 0:
             break
+        had += 1
         ax, ay, az, r = junction_force(base[j, 0] - x, base[j, 1] - y, base[j, 2] - z, kb, l0)
         tension = kb * (r - l0)
         if r > prm.reach or tension > prm.f_critical:
@@ -212,9 +218,24 @@ def _junctions(x, y, z, prm, base, cell_start, cell_items, jl, broken, nb_broken
     n_kept = n
     for q in range(n, jl.shape[0]):
         jl[q] = -1
+    mx = x - last[0]
+    my = y - last[1]
+    mz = z - last[2]
+    if n_kept == had and mx * mx + my * my + mz * mz < last[3]:
+        return fx, fy, fz, n, loss, nb_broken, err
     # new junctions: base particles closer than l0, searched in the 3 x 3 cells around
     cx = int(np.floor((x - prm.grid_x) / prm.grid_cell))
     cy = int(np.floor((y - prm.grid_y) / prm.grid_cell))
+    # a base particle outside the 3 x 3 cells is at least l0 + (distance to the edge of
+    # the particle's own cell) away (cells have side l0)
+    ex = x - (prm.grid_x + cx * prm.grid_cell)
+    ey = y - (prm.grid_y + cy * prm.grid_cell)
+    clear = min(min(ex, prm.grid_cell - ex), min(ey, prm.grid_cell - ey))
+    if cx < 0 or cy < 0 or cx >= prm.grid_nx or cy >= prm.grid_ny:
+        clear = 0.0
+    # nearest base particle at or beyond l0 (joined ones included: that only makes ρ
+    # smaller, and saves a table lookup per candidate)
+    d2_far = np.inf
     for ky in range(max(cy - 1, 0), min(cy + 2, prm.grid_ny)):
         for kx in range(max(cx - 1, 0), min(cx + 2, prm.grid_nx)):
             c = kx + prm.grid_nx * ky
@@ -223,7 +244,9 @@ def _junctions(x, y, z, prm, base, cell_start, cell_items, jl, broken, nb_broken
                 dx = base[j, 0] - x
                 dy = base[j, 1] - y
                 dz = base[j, 2] - z
-                if dx * dx + dy * dy + dz * dz >= l0 * l0:
+                d2 = dx * dx + dy * dy + dz * dz
+                if d2 >= l0 * l0:
+                    d2_far = min(d2_far, d2)
                     continue
                 known = False
                 for q in range(n_kept):
@@ -243,6 +266,13 @@ def _junctions(x, y, z, prm, base, cell_start, cell_items, jl, broken, nb_broken
                 fz += az
                 if r < OVERCOMPRESSED * l0:
                     err = ERR_OVERCOMPRESSED
+    clear = min(clear, np.sqrt(d2_far) - l0)
+    last[0] = x
+    last[1] = y
+    last[2] = z
+    # a margin of 1e-9 l0 against round-off in the distances
+    clear -= 1.0e-9 * l0
+    last[3] = clear * clear if clear > 0.0 else -1.0
     return fx, fy, fz, n, loss, nb_broken, err
 
 
@@ -268,7 +298,7 @@ def _ordered_sum(x, start, stop):
 
 @parallel_kernel
 def advance(pos, vel, step0, nsteps, prm, sp, mask, face, face_index, base, cell_start,
-            cell_items, junctions, broken, n_broken, contact_force, contact_damping,
+            cell_items, junctions, broken, n_broken, junction_search, contact_force, contact_damping,
             contact_count, break_loss, contact_err, dissipation, power, acc, error):
     """Advance ``nsteps`` steps from step ``step0``; returns the number of steps done.
 
@@ -294,7 +324,7 @@ def advance(pos, vel, step0, nsteps, prm, sp, mask, face, face_index, base, cell
                 a = pad + i
                 fx, fy, fz, cnt, loss, nbr, err = _junctions(
                     px[a], py[a], pz[a], prm, base, cell_start, cell_items, junctions[i],
-                    broken[i], n_broken[i])
+                    broken[i], n_broken[i], junction_search[i])
                 n_broken[i] = nbr
                 contact_force[0, i] = fx
                 contact_force[1, i] = fy

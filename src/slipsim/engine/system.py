@@ -55,6 +55,7 @@ class System:
     junctions: np.ndarray                # (nb, capacity) base indices, −1 free
     broken: np.ndarray                   # (nb, BROKEN_CAPACITY or 1)
     n_broken: np.ndarray                 # (nb,)
+    junction_search: np.ndarray          # (nb, 4) where the last search for new junctions was, ρ²
     contact_force: np.ndarray            # (3, nb) elastic junction force at the last step
     contact_damping: np.ndarray          # (nb,) η_b × junction count at the last step
     contact_count: np.ndarray            # (nb,)
@@ -65,9 +66,9 @@ class System:
     acc: np.ndarray                      # (N_ACC,)
     error: np.ndarray                    # (3,)
 
-    _STATE = ("pos", "vel", "junctions", "broken", "n_broken", "contact_force",
-              "contact_damping", "contact_count", "break_loss", "contact_err", "dissipation",
-              "power", "acc", "error")
+    _STATE = ("pos", "vel", "junctions", "broken", "n_broken", "junction_search",
+              "contact_force", "contact_damping", "contact_count", "break_loss", "contact_err",
+              "dissipation", "power", "acc", "error")
 
     @property
     def n(self) -> int:
@@ -82,8 +83,9 @@ class System:
         """The arrays of :func:`slipsim.engine.kernels.advance`, after step0 and nsteps."""
         return (self.params, self.springs, self.mask, self.face, self.face_index, self.base,
                 self.grid.start, self.grid.items, self.junctions, self.broken, self.n_broken,
-                self.contact_force, self.contact_damping, self.contact_count, self.break_loss,
-                self.contact_err, self.dissipation, self.power, self.acc, self.error)
+                self.junction_search, self.contact_force, self.contact_damping,
+                self.contact_count, self.break_loss, self.contact_err, self.dissipation,
+                self.power, self.acc, self.error)
 
     def copy_state(self) -> dict:
         return {n: getattr(self, n).copy() for n in self._STATE}
@@ -161,6 +163,8 @@ def build_system(cfg, d, rng: np.random.Generator) -> System:
         broken=np.full((nb, BROKEN_CAPACITY if cfg.contact.irreversible else 1), -1,
                        dtype=np.int64),
         n_broken=np.zeros(nb, dtype=np.int64),
+        # ρ² < 0: search at the first step
+        junction_search=np.full((nb, 4), -1.0),
         contact_force=np.zeros((3, nb)), contact_damping=np.zeros(nb),
         contact_count=np.zeros(nb, dtype=np.int64), break_loss=np.zeros(nb),
         contact_err=np.zeros(nb, dtype=np.int64), dissipation=np.zeros(nb),
