@@ -66,7 +66,9 @@ N_ACC = 5
 @law
 def _bond(px, py, pz, ux, uy, uz, b, on, k, rest, eta, xi, yi, zi, vxi, vyi, vzi):
     """One spring seen from particle i (neighbour slot b); zero when the neighbour is absent."""
-    b = np.uint64(b)   # unsigned: no negative-index wraparound, so the loads stay contiguous
+    # unsigned: a signed index gets Numba's negative-index wraparound, a select per lane
+    # that makes LLVM gather the neighbours instead of loading them contiguously
+    b = np.uint64(b)
     dvx = ux[b] - vxi
     dvy = uy[b] - vyi
     dvz = uz[b] - vzi
@@ -334,23 +336,27 @@ def advance(pos, vel, step0, nsteps, prm, sp, mask, face, face_index, base, cell
                 break_loss[i] = loss
                 contact_err[i] = err
         # 2. the bottom layer: springs, junctions, and its dissipation field
+        #    (unsigned indices throughout: see _bond)
         for i in prange(nb):
             a = pad + i
-            f = _lattice_force(px, py, pz, ux, uy, uz, a, mask[i], sp)
-            vxi, vyi, vzi = ux[a], uy[a], uz[a]
-            eta_b = contact_damping[i]
-            dissipation[i] += (f[6] + eta_b * (vxi * vxi + vyi * vyi + vzi * vzi)) * dt
-            power[i] = _kick_drift(
+            u = np.uint64(i)
+            f = _lattice_force(px, py, pz, ux, uy, uz, a, mask[u], sp)
+            ua = np.uint64(a)
+            vxi, vyi, vzi = ux[ua], uy[ua], uz[ua]
+            eta_b = contact_damping[u]
+            dissipation[u] += (f[6] + eta_b * (vxi * vxi + vyi * vyi + vzi * vzi)) * dt
+            power[u] = _kick_drift(
                 px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, a,
-                f[0] + contact_force[0, i], f[1] + contact_force[1, i],
-                f[2] + contact_force[2, i], f[3] - eta_b * vxi, f[4] - eta_b * vyi,
-                f[5] - eta_b * vzi, face[i], xw, prm)
+                f[0] + contact_force[0, u], f[1] + contact_force[1, u],
+                f[2] + contact_force[2, u], f[3] - eta_b * vxi, f[4] - eta_b * vyi,
+                f[5] - eta_b * vzi, face[u], xw, prm)
         # 3. every other layer
         for i in prange(nb, n):
             a = pad + i
-            f = _lattice_force(px, py, pz, ux, uy, uz, a, mask[i], sp)
-            power[i] = _kick_drift(px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, a,
-                                   f[0], f[1], f[2], f[3], f[4], f[5], face[i], xw, prm)
+            u = np.uint64(i)
+            f = _lattice_force(px, py, pz, ux, uy, uz, a, mask[u], sp)
+            power[u] = _kick_drift(px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, a,
+                                   f[0], f[1], f[2], f[3], f[4], f[5], face[u], xw, prm)
         # 4. sums in index order, and the checks
         fx_piston = 0.0
         for q in range(face_index.shape[0]):
