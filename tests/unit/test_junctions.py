@@ -116,9 +116,12 @@ def test_search_is_skipped_only_while_no_base_particle_can_come_within_l0():
     assert j.last_search[2] == 0.95 * L0
 
 
-def test_skipping_the_junction_search_gives_bit_for_bit_the_run_that_searches_every_step():
+@pytest.mark.parametrize("contact", [(), ("contact.adhesion=1.05", "contact.critical_force=200",
+                                            "contact.irreversible=true")],
+                         ids=["compression-only", "adhesive-irreversible"])
+def test_skipping_the_junction_search_gives_bit_for_bit_the_run_that_searches_every_step(contact):
     cfg = make_config("slider.nx=8", "slider.ny=6", "slider.nz=3", "piston.velocity=1.0",
-                      "run.settle_time=0.002", source="thesis")
+                      "run.settle_time=0.002", *contact, source="thesis")
     skipping, searching = Simulation(cfg), Simulation(cfg)
     skipping.advance(1500)
     for _ in range(1500):
@@ -127,10 +130,12 @@ def test_skipping_the_junction_search_gives_bit_for_bit_the_run_that_searches_ev
     searched = skipping.system.junction_search
     assert (searched[:, 3] > 0).mean() > 0.5                 # the skip was in use
     assert skipping.system.contact_count.sum() > 0
+    if contact:
+        assert skipping.system.n_broken.sum() > 10           # junctions broke for good
     moved = (skipping.system.lattice(skipping.system.pos, 0)[0]
              - skipping.system.initial_positions[:, 0].reshape(3, 6, 8))
     assert moved.mean() > 0.5 * skipping.derived.l0                      # it slid
-    for name in ("pos", "vel", "junctions", "contact_force", "acc"):
+    for name in ("pos", "vel", "junctions", "broken", "contact_force", "acc"):
         assert np.array_equal(getattr(skipping.system, name), getattr(searching.system, name))
 
 

@@ -300,8 +300,9 @@ def _ordered_sum(x, start, stop):
 
 @parallel_kernel
 def advance(pos, vel, step0, nsteps, prm, sp, mask, face, face_index, base, cell_start,
-            cell_items, junctions, broken, n_broken, junction_search, contact_force, contact_damping,
-            contact_count, break_loss, contact_err, dissipation, power, acc, error):
+            cell_items, junctions, broken, n_broken, junction_search, contact_force,
+            contact_damping, contact_count, break_loss, contact_err, dissipation, power, acc,
+            error):
     """Advance ``nsteps`` steps from step ``step0``; returns the number of steps done.
 
     Stops after the first step whose checks failed; ``error`` then holds
