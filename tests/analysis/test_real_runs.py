@@ -207,13 +207,13 @@ def test_run_without_a_piston_has_no_kinetic_friction_and_uses_the_whole_run(tmp
 
 
 def test_run_without_weight_reports_no_friction_coefficient_and_valid_json(bar, capsys):
-    # load.gravity = 0: W = 0, so mu = F/W is undefined; the rest is still measured
+    # load.gravity = 0: N = 0, so mu = F/N is undefined; the rest is still measured
     assert main(["analyze", str(bar.path.parent), "--json"]) == 0
     result = json.loads(capsys.readouterr().out)  # strict JSON: no NaN
     assert result["mu_static"] is None and result["mu_kinetic"] is None
     assert "load.gravity = 0" in result["skipped"]["mu_kinetic"]
     assert result["steady_state_time"] is not None  # what needs no W is still measured
-    with pytest.raises(ConfigError, match="weight: the normal load W must be > 0 N"):
+    with pytest.raises(ConfigError, match="normal_load: the normal load N must be > 0 N"):
         analysis.mu_series(bar)
 
 

@@ -6,7 +6,7 @@ import argparse
 import json
 from dataclasses import fields
 
-from slipsim.cli import add_run_argument, open_run_argument
+from slipsim.arguments import add_run_argument, open_run_argument
 from slipsim.errors import ConfigError
 
 

@@ -1,6 +1,7 @@
-"""Friction coefficients from the piston force: mu(t) = F_piston,x / W.
+"""Friction coefficients from the piston force: mu(t) = F_piston,x / N.
 
-``W = M g'`` is the normal load (the run's ``weight``).  The static coefficient is the
+``N`` is the run's total normal load (derived ``normal_load``: the weight M g' when the
+load is gravity alone).  The static coefficient is the
 peak of mu(t) between the moment the piston starts pushing and the first global slip;
 the kinetic coefficient is the mean (and spread) of mu(t) over a steady window.
 """
@@ -11,26 +12,34 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from slipsim.analysis.inputs import TooShort, finite, in_window, is_run, load_start, series_of
+from slipsim.analysis.inputs import (
+    TooShort,
+    finite,
+    in_window,
+    is_run,
+    load_start,
+    normal_load,
+    series_of,
+)
 from slipsim.errors import ConfigError
 
 __all__ = ["mu_series", "StaticFriction", "static_friction", "KineticFriction", "kinetic_friction"]
 
 
-def mu_series(piston_force, weight: float | None = None, *, window=None):
-    """mu(t) = F_piston,x / W.  ``mu_series(run)`` returns (times, mu) of a run; with arrays,
-    ``piston_force`` is F_piston,x (N) and ``weight`` W (N)."""
+def mu_series(piston_force, load: float | None = None, *, window=None):
+    """mu(t) = F_piston,x / N.  ``mu_series(run)`` returns (times, mu) of a run; with arrays,
+    ``piston_force`` is F_piston,x (N) and ``load`` the normal load N (N)."""
     run = piston_force if is_run(piston_force) else None
     if run is not None:
-        weight = float(run.derived["weight"])
-    if weight is None or not weight > 0:
+        load = normal_load(run)
+    if load is None or not load > 0:
         raise ConfigError(
-            f"weight: the normal load W must be > 0 N for mu = F/W (got {weight}; load.gravity = 0?)"
+            f"normal_load: the normal load N must be > 0 N for mu = F/N (got {load}; load.gravity = 0?)"
         )
     if run is None:
-        return np.asarray(piston_force, dtype=np.float64) / weight
+        return np.asarray(piston_force, dtype=np.float64) / load
     t, f = series_of(run, "piston_force", window=window)
-    return t, f / weight
+    return t, f / load
 
 
 @dataclass(frozen=True)

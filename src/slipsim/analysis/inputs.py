@@ -23,6 +23,7 @@ __all__ = [
     "Speeds",
     "wave_speeds",
     "load_start",
+    "normal_load",
     "uniform",
     "TooShort",
     "finite",
@@ -153,8 +154,18 @@ def wave_speeds(run) -> Speeds:
 
 
 def load_start(run) -> float:
-    """When the piston starts to move: the run's ``run.settle_time`` (0 if not stored, or
-    without a piston)."""
+    """When the piston starts to move: the run's derived ``piston_start`` (0 without a
+    piston); runs written before it was stored give their ``run.settle_time``."""
+    d = run.derived
+    if "piston_start" in d:
+        return float(d["piston_start"])
     if not run.config.get("piston", {}).get("enabled", True):
         return 0.0
     return float(run.config.get("run", {}).get("settle_time", 0.0) or 0.0)
+
+
+def normal_load(run) -> float:
+    """The total normal load N (N) of a run, what friction coefficients divide by: the
+    derived ``normal_load`` (its ``weight`` for runs written before it was stored)."""
+    d = run.derived
+    return float(d["normal_load"] if "normal_load" in d else d["weight"])

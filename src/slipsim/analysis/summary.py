@@ -7,7 +7,15 @@ from dataclasses import asdict, dataclass, replace
 from slipsim.analysis import events as ev
 from slipsim.analysis.fronts import detect_fronts
 from slipsim.analysis.friction import kinetic_friction, static_friction
-from slipsim.analysis.inputs import TooShort, check_window, field_of, load_start, series_of, wave_speeds
+from slipsim.analysis.inputs import (
+    TooShort,
+    check_window,
+    field_of,
+    load_start,
+    normal_load,
+    series_of,
+    wave_speeds,
+)
 from slipsim.analysis.periodicity import cycle_period
 from slipsim.analysis.spectra import dominant_frequencies, field_frequencies
 from slipsim.analysis.steady import steady_state_time
@@ -128,7 +136,7 @@ def analyze(run, window: tuple[float, float] | None = None, params: Parameters =
             f"run {run.path}: has {frames} series frames, the analysis needs at least 8 "
             "(record more with output.series_every)"
         )
-    vw, weight = float(run.derived["vw"]), float(run.derived["weight"])
+    vw, load = float(run.derived["vw"]), normal_load(run)
     t0 = load_start(run)
     params = _with_threshold(params, vw)
     speeds = wave_speeds(run)
@@ -141,14 +149,15 @@ def analyze(run, window: tuple[float, float] | None = None, params: Parameters =
         whole = f"the run ends before the piston starts at {t0:g} s"
     if whole is not None:  # no piston force to measure friction by, no sliding
         skipped["mu_static"] = skipped["steady_state_time"] = skipped["mu_kinetic"] = whole
-    if weight <= 0:
-        skipped["mu_static"] = skipped["mu_kinetic"] = "no weight (load.gravity = 0): mu = F/W undefined"
+    if load <= 0:
+        skipped["mu_static"] = skipped["mu_kinetic"] = "no normal load (load.gravity = 0): mu = F/N undefined"
     out: dict = {
         "run": str(run.path),
         "shape": list(run.shape),
         "time": [float(t_all[0]), float(t_all[-1])],
         "vw": vw,
-        "weight": weight,
+        "weight": float(run.derived["weight"]),
+        "normal_load": load,
         "load_start": t0,
         "wave_speeds": asdict(speeds),
         "parameters": asdict(params),

@@ -6,69 +6,71 @@ recomputing them, so a correction to a formula lands everywhere at once.
 from __future__ import annotations
 
 import cmath
+import functools
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from typing import TYPE_CHECKING, ClassVar
 
 if TYPE_CHECKING:
     from slipsim.model.parameters import SimulationConfig
 
-__all__ = ["Derived", "derive", "calibration_warnings", "rayleigh_speed"]
+__all__ = ["Derived", "derive", "calibration_warnings", "rayleigh_speed", "stability_problem",
+           "required_base_length"]
+
+
+def _unit(unit: str):
+    """A field of :class:`Derived` with its SI unit (listed by ``Derived.units``)."""
+    return field(metadata={"unit": unit})
 
 
 @dataclass(frozen=True)
 class Derived:
-    """Derived parameters in SI units; see ``Derived.units``."""
+    """Derived parameters in SI units; ``Derived.units`` maps each name to its unit."""
 
-    l0: float
-    m0: float
-    E0: float
-    density: float
-    k1: float
-    k2: float
-    kb: float
-    kw: float
-    eta1: float
-    eta2: float
-    eta_contact: float
-    tau: float
-    dt: float
-    omega_max: float
-    omega_max_dt: float
-    gamma_max: float
-    dt_stable: float
-    vw: float
-    g: float
-    compression: float
-    gravity_max: float
-    c_L: float
-    c_T: float
-    c_R: float
-    nx: int
-    ny: int
-    nz: int
-    n_slider: int
-    n_bottom: int
-    base_nx: int
-    base_ny: int
-    n_base: int
-    steps: int
-    settle_steps: int
-    mass_total: float
-    weight: float
+    l0: float = _unit("m")
+    m0: float = _unit("kg")
+    E0: float = _unit("Pa")
+    density: float = _unit("kg/m^3")
+    k1: float = _unit("N/m")
+    k2: float = _unit("N/m")
+    kb: float = _unit("N/m")
+    kw: float = _unit("N/m")
+    eta1: float = _unit("kg/s")
+    eta2: float = _unit("kg/s")
+    eta_contact: float = _unit("kg/s")
+    tau: float = _unit("s")
+    dt: float = _unit("s")
+    omega_max: float = _unit("rad/s")
+    omega_max_dt: float = _unit("1")
+    gamma_max: float = _unit("1/s")
+    dt_stable: float = _unit("s")
+    vw: float = _unit("m/s")
+    g: float = _unit("m/s^2")
+    compression: float = _unit("1")
+    gravity_max: float = _unit("m/s^2")
+    c_L: float = _unit("m/s")
+    c_T: float = _unit("m/s")
+    c_R: float = _unit("m/s")
+    nx: int = _unit("1")
+    ny: int = _unit("1")
+    nz: int = _unit("1")
+    n_slider: int = _unit("1")
+    n_bottom: int = _unit("1")
+    base_nx: int = _unit("1")
+    base_ny: int = _unit("1")
+    n_base: int = _unit("1")
+    steps: int = _unit("1")
+    settle_steps: int = _unit("1")
+    mass_total: float = _unit("kg")
+    weight: float = _unit("N")
+    #: the total normal load pressing the slider on the base (what friction coefficients divide by)
+    normal_load: float = _unit("N")
+    #: when the piston starts to move (the end of run.settle_time; 0 without a piston)
+    piston_start: float = _unit("s")
+    #: simulated time of the whole run, steps × dt
+    run_time: float = _unit("s")
 
-    units: ClassVar[dict[str, str]] = {
-        "l0": "m", "m0": "kg", "E0": "Pa", "density": "kg/m^3",
-        "k1": "N/m", "k2": "N/m", "kb": "N/m", "kw": "N/m",
-        "eta1": "kg/s", "eta2": "kg/s", "eta_contact": "kg/s",
-        "tau": "s", "dt": "s", "omega_max": "rad/s", "omega_max_dt": "1",
-        "gamma_max": "1/s", "dt_stable": "s",
-        "vw": "m/s", "g": "m/s^2", "compression": "1", "gravity_max": "m/s^2",
-        "c_L": "m/s", "c_T": "m/s", "c_R": "m/s",
-        "nx": "1", "ny": "1", "nz": "1", "n_slider": "1", "n_bottom": "1",
-        "base_nx": "1", "base_ny": "1", "n_base": "1", "steps": "1", "settle_steps": "1",
-        "mass_total": "kg", "weight": "N",
-    }
+    units: ClassVar[dict[str, str]]
 
     def as_dict(self) -> dict[str, float | int]:
         """Flat dict of plain Python floats and ints (JSON-ready)."""
@@ -79,14 +81,23 @@ class Derived:
         return out
 
 
+Derived.units = {f.name: f.metadata["unit"] for f in fields(Derived)}
+
+
+@functools.lru_cache(maxsize=256)
 def derive(cfg: "SimulationConfig") -> Derived:
-    """All derived parameters of ``cfg``; the only place they are computed."""
+    """All derived parameters of ``cfg``; the only place they are computed.
+
+    ``cfg`` is frozen and fully resolved (the schema fills every default), so the result
+    is computed once per configuration and shared by whoever asks (runner, engine,
+    writer, CLI).
+    """
     mat, s = cfg.material, cfg.slider
     m0, E0 = mat.particle_mass, mat.youngs_modulus
     if mat.l0 is not None:
         l0, density = mat.l0, m0 / mat.l0**3
     else:
-        density = mat.density if mat.density is not None else 1180.0
+        density = mat.density
         l0 = (m0 / density) ** (1.0 / 3.0)
 
     k1 = 0.75 * E0 * l0  # thesis eq. 4.16 (eq. 6.1's 2*l0 is a misprint)
@@ -95,7 +106,6 @@ def derive(cfg: "SimulationConfig") -> Derived:
     kw = cfg.piston.kw_ratio * k1
 
     q, qc = cfg.damping.q, cfg.damping.q_contact
-    qc = q if qc is None else qc
     eta1 = q * math.sqrt(2.0 * k1 * m0)
     eta2 = q * math.sqrt(2.0 * k2 * m0)
     eta_contact = qc * math.sqrt(2.0 * kb * m0)
@@ -119,24 +129,15 @@ def derive(cfg: "SimulationConfig") -> Derived:
     if cfg.load.compression is not None:
         g = cfg.load.compression * kb * l0 / (nz * m0)
     else:
-        g = cfg.load.gravity if cfg.load.gravity is not None else 9.81
+        g = cfg.load.gravity
     compression = nz * m0 * g / (kb * l0)
     gravity_max = 0.1 * kb * l0 / (nz * m0)
 
-    if cfg.base.enabled:
-        base_nx = cfg.base.length if cfg.base.length is not None else 5 * nx
-        base_ny = cfg.base.width if cfg.base.width is not None else ny + 4
-    else:
-        base_nx = base_ny = 0
-
-    if cfg.run.steps is not None:
-        steps = cfg.run.steps
-    elif cfg.run.time is not None:
-        steps = round(cfg.run.time / dt)
-    else:
-        steps = 1000
+    base_nx, base_ny = (cfg.base.length, cfg.base.width) if cfg.base.enabled else (0, 0)
+    steps = cfg.run.steps if cfg.run.steps is not None else round(cfg.run.time / dt)
     n_slider = nx * ny * nz
     mass_total = n_slider * m0
+    weight = mass_total * g
 
     return Derived(
         l0=l0, m0=m0, E0=E0, density=density,
@@ -151,8 +152,21 @@ def derive(cfg: "SimulationConfig") -> Derived:
         nx=nx, ny=ny, nz=nz, n_slider=n_slider, n_bottom=nx * ny,
         base_nx=base_nx, base_ny=base_ny, n_base=base_nx * base_ny,
         steps=steps, settle_steps=round(cfg.run.settle_time / dt),
-        mass_total=mass_total, weight=mass_total * g,
+        mass_total=mass_total, weight=weight, normal_load=weight,
+        piston_start=cfg.run.settle_time if cfg.piston.enabled else 0.0,
+        run_time=steps * dt,
     )
+
+
+def stability_problem(d: Derived) -> str | None:
+    """Why the time step is unstable (None when dt < dt_stable): the one statement of the
+    stability rule, an error unless ``integrator.allow_unstable``, then a warning."""
+    if d.dt < d.dt_stable:
+        return None
+    return (f"integrator.dt: must be < {d.dt_stable:.4g} s for a stable integration "
+            f"(2/ω_max = {2 / d.omega_max:.4g} s, less with damping; "
+            f"omega_max*dt = {d.omega_max_dt:.3g}, damping rate {d.gamma_max:.3g}/s) "
+            f"(got {d.dt:.4g})")
 
 
 def _rayleigh_determinant(x: float, c11: float, c12: float) -> float:
@@ -197,7 +211,7 @@ def required_base_length(cfg: "SimulationConfig", d: Derived) -> int:
     edge past the end of the base before the run ends."""
     # the leading column starts x = nx*l0 from the base's first particle and loses its
     # support half a spacing beyond the last one (x = (base_nx - 1)*l0)
-    return math.ceil(d.nx + 0.5 + d.vw * max(d.steps * d.dt - cfg.run.settle_time, 0.0) / d.l0)
+    return math.ceil(d.nx + 0.5 + d.vw * max(d.run_time - d.piston_start, 0.0) / d.l0)
 
 
 def calibration_warnings(cfg: "SimulationConfig", d: Derived) -> list[str]:
@@ -238,7 +252,7 @@ def calibration_warnings(cfg: "SimulationConfig", d: Derived) -> list[str]:
     if base_on and piston_on and d.vw > 0:
         need = required_base_length(cfg, d)
         if d.base_nx < need:
-            t_off = cfg.run.settle_time + (d.base_nx - 0.5 - d.nx) * d.l0 / d.vw
+            t_off = d.piston_start + (d.base_nx - 0.5 - d.nx) * d.l0 / d.vw
             w.append(
                 f"base.length = {d.base_nx}: the piston pushes the slider's leading edge past "
                 f"the end of the base at t = {t_off:.3g} s, before the run ends; the run "
@@ -249,15 +263,12 @@ def calibration_warnings(cfg: "SimulationConfig", d: Derived) -> list[str]:
             f"base.width = {d.base_ny} ≤ ny = {d.ny}: the base should be wider than "
             "the slider (thesis §6.7)"
         )
-    if d.dt >= d.dt_stable:
-        w.append(
-            f"integrator.dt = {d.dt:.4g} s ≥ the stability limit {d.dt_stable:.4g} s "
-            f"(omega_max*dt = {d.omega_max_dt:.3g}, damping rate {d.gamma_max:.3g}/s): "
-            "the integration is unstable (allowed by integrator.allow_unstable)"
-        )
+    unstable = stability_problem(d)
+    if unstable is not None:
+        w.append(f"{unstable}: the integration is unstable (allowed by integrator.allow_unstable)")
     if piston_on and d.steps > 0 and d.settle_steps >= d.steps:
         w.append(
-            f"run.settle_time = {cfg.run.settle_time:g} s ≥ run time "
-            f"{d.steps * d.dt:.4g} s: the piston would never move"
+            f"run.settle_time = {d.piston_start:g} s ≥ run time "
+            f"{d.run_time:.4g} s: the piston would never move"
         )
     return w

@@ -17,6 +17,7 @@ import tomli_w
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from slipsim.errors import ConfigError
+from slipsim.model.derived import derive, stability_problem
 
 __all__ = [
     "SliderConfig", "MaterialConfig", "DampingConfig", "BaseConfig", "ContactConfig",
@@ -187,15 +188,6 @@ class SimulationConfig(_Section):
         if b.enabled and b.width < s.ny:
             raise ValueError(f"base.width: must be ≥ slider.ny = {s.ny} (got {b.width})")
 
-        from slipsim.model.derived import derive  # derived.py imports this module
-
-        d = derive(self)
-        if d.dt >= d.dt_stable and not self.integrator.allow_unstable:
-            raise ValueError(
-                f"integrator.dt: must be < {d.dt_stable:.4g} s for a stable integration "
-                f"(2/ω_max = {2 / d.omega_max:.4g} s, less with damping) (got {d.dt:.4g}); "
-                "set integrator.allow_unstable = true to run anyway"
-            )
         return self
 
 
@@ -215,11 +207,16 @@ def load_config(
 
 
 def validate_config(raw: dict[str, Any]) -> SimulationConfig:
-    """Validate a plain dict; errors become one-line ConfigErrors."""
+    """Validate a plain dict; errors become one-line ConfigErrors.  The time step's
+    stability needs the derived parameters, so it is checked here, after the schema."""
     try:
-        return SimulationConfig.model_validate(raw)
+        cfg = SimulationConfig.model_validate(raw)
     except ValidationError as exc:
         raise ConfigError(_format_validation_error(exc)) from None
+    unstable = stability_problem(derive(cfg))
+    if unstable is not None and not cfg.integrator.allow_unstable:
+        raise ConfigError(f"{unstable}; set integrator.allow_unstable = true to run anyway")
+    return cfg
 
 
 def _read_source(source: str | Path) -> dict[str, Any]:

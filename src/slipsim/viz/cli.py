@@ -8,7 +8,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from slipsim.cli import add_run_argument, open_run_argument
+from slipsim.arguments import add_run_argument, open_run_argument
 from slipsim.errors import ConfigError
 
 #: ``slipsim plot --dpi`` range: below, text is unreadable; above, a figure takes gigabytes.

@@ -154,8 +154,9 @@ def normal_force(run, window=None):
     ap.legend(fontsize=7)
     at = axes["time"]
     at.plot(t, fz.sum(("y", "x")), color="C0", label="Σ F_z, bottom layer")
-    if "weight" in run.derived:
-        at.axhline(run.derived["weight"], color="0.4", ls="--", lw=0.9, label="weight M g′")
+    from slipsim.analysis.inputs import normal_load
+
+    at.axhline(normal_load(run), color="0.4", ls="--", lw=0.9, label="normal load N")
     at.set_xlabel(label("t", "s"))
     at.set_ylabel(label("Σ F_z", "N"))
     at.legend(loc="best")

@@ -90,8 +90,9 @@ def forces(run, window=None):
     ax_x.set_title("forces on the slider")
     ax_z.plot(ds.time, ds.base_force.sel(component="z"), color="C0", label="base F_z")
     ax_z.plot(ds.time, ds.piston_force.sel(component="z"), color="C3", label="piston F_z")
-    if "weight" in run.derived:
-        ax_z.axhline(run.derived["weight"], color="0.4", ls="--", lw=0.9, label="weight M g′")
+    from slipsim.analysis.inputs import normal_load
+
+    ax_z.axhline(normal_load(run), color="0.4", ls="--", lw=0.9, label="normal load N")
     ax_z.set_ylabel(label("F_z", "N"))
     ax_z.set_xlabel(label("t", "s"))
     for ax in (ax_x, ax_z):
