@@ -63,6 +63,7 @@ def test_slider_at_rest_sits_where_its_junctions_carry_its_weight():
 
 
 def impact(kw_ratio):
+    """The free slider hit by the piston: (v_cm after separation / vw, the run, its recorder)."""
     vw = 0.05
     sim, rec = series_run("slider.nx=8", "slider.ny=4", "slider.nz=4", "base.enabled=false",
                           "load.gravity=0", "damping.q=0", "damping.q_contact=0",
@@ -72,19 +73,32 @@ def impact(kw_ratio):
     v = rec.column("com_velocity")[:, 0]
     contact = np.flatnonzero(fp > 0)
     assert contact.size and contact[-1] < len(fp) - 10, "slider must separate from the piston"
-    return v[contact[-1] + 1:].mean() / vw
+    return v[contact[-1] + 1:].mean() / vw, sim, rec
 
 
 def test_impact_leaves_slider_at_twice_piston_speed_when_piston_spring_is_soft():
     # a soft spring makes the collision quasi-static: elastic, v_cm -> 2 vw from below
-    ratio = impact(0.01)
+    ratio, _, _ = impact(0.01)
     assert 1.9 <= ratio <= 2.0
 
 
-def test_impact_with_stiff_piston_spring_never_exceeds_twice_piston_speed():
-    # with kw = k1 part of the energy stays in lattice vibrations: v_cm < 2 vw
-    ratio = impact(1.0)
-    assert 0.5 < ratio <= 2.0
+def test_impact_with_stiff_piston_spring_conserves_momentum_and_energy_below_twice_piston_speed():
+    # with kw = k1 part of the piston's work stays in lattice vibrations, so v_cm < 2 vw;
+    # how much is fixed by two conservation laws, checked here instead of a band:
+    ratio, sim, rec = impact(1.0)
+    vw, m = sim.derived.vw, sim.derived.mass_total
+    work = rec.column("work_piston")[-1]
+    # impulse = momentum: the wall moves at vw throughout, so ∫F dt = W / vw (the force
+    # vanishes at both ends, where the trapezoid and the leapfrog's kicks differ)
+    assert ratio == pytest.approx(work / (m * vw * vw), rel=1e-9)
+    assert ratio < 2.0
+    # energy: W = ½ M v_cm² + the internal (vibrational + elastic) energy left behind, to
+    # the undamped integrator's accuracy at dt = τ/5 (< 1e-3 W, cf. the dt² test below)
+    v = ratio * vw
+    internal = (rec.column("energy_kinetic")[-1] + rec.column("energy_springs")[-1]
+                - 0.5 * m * v * v)
+    assert internal > 0
+    assert internal == pytest.approx(work - 0.5 * m * v * v, abs=1e-3 * work)
 
 
 def energy_error(dt):

@@ -51,23 +51,23 @@ def test_thesis_preset_derives_k1_from_eq_4_16():
     assert d.kb == pytest.approx(d.k1) and d.kw == pytest.approx(d.k1)
 
 
-def test_thesis_preset_derived_values_follow_their_formulas():
+def test_thesis_preset_derives_its_sizes_steps_and_load():
+    # the lattice constants (τ, η, ω_max, c_L, c_T, dt_stable, g'_max) are checked against the
+    # lattice's equations of motion in tests/physics/test_lattice_constants.py
     d = derive(load_config("thesis"))
-    m0, k1, k2 = 5e-4, d.k1, d.k2
-    assert d.tau == pytest.approx(math.sqrt(m0 / k1))
-    assert d.dt == pytest.approx(d.tau / 5)
-    assert d.eta1 == pytest.approx(0.1 * math.sqrt(2 * k1 * m0))
-    assert d.eta2 == pytest.approx(0.1 * math.sqrt(2 * k2 * m0))
-    assert d.eta_contact == pytest.approx(0.1 * math.sqrt(2 * d.kb * m0))
-    assert d.omega_max == pytest.approx(math.sqrt((4 * k1 + 8 * k2) / m0))
-    assert d.omega_max_dt == pytest.approx(d.omega_max * d.dt) and d.omega_max_dt < 2
-    assert d.c_L == pytest.approx(d.l0 * math.sqrt((k1 + 2 * k2) / m0))
-    assert d.c_T == pytest.approx(d.l0 * math.sqrt(k2 / m0))
-    assert d.gravity_max == pytest.approx(0.1 * d.kb * d.l0 / (4 * m0))
     assert (d.n_slider, d.n_bottom, d.base_nx, d.base_ny, d.n_base) == (400, 100, 50, 14, 700)
     assert d.steps == round(3.0 / d.dt) and d.settle_steps == round(0.05 / d.dt)
+    assert d.run_time == pytest.approx(3.0, abs=d.dt) and d.piston_start == 0.05
     assert d.vw == 0.1 and d.g == 1e5
     assert d.mass_total == pytest.approx(0.2) and d.weight == pytest.approx(0.2 * 1e5)
+    assert d.normal_load == d.weight       # gravity is the whole load
+
+
+def test_derive_is_computed_once_per_configuration():
+    cfg = load_config("thesis")
+    assert derive(cfg) is derive(cfg)
+    assert derive(load_config("thesis")) is derive(cfg)        # equal configurations share it
+    assert derive(load_config("thesis", ["seed=2"])) is not derive(cfg)
 
 
 def test_preset_files_are_identical_to_examples():
