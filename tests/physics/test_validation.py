@@ -1,4 +1,4 @@
-"""Physics validation: each test checks a number the model's physics predicts (MODEL.md §8)."""
+"""Physics validation: each test checks a number the model's physics predicts (docs/model.md)."""
 from __future__ import annotations
 
 import math
