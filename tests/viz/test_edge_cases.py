@@ -135,15 +135,18 @@ def test_plot_window_takes_an_open_end(run, run_dir, tmp_path, capsys):
 
 
 def test_velocity_under_a_window_keeps_its_time_range(run):
+    # the piston's start is the derived piston_start (its run.settle_time)
     settled = dataclasses.replace(run, config={**run.config,
-                                               "run": {**run.config["run"], "settle_time": 0.004}})
+                                               "run": {**run.config["run"], "settle_time": 0.004}},
+                                  derived={**run.derived, "piston_start": 0.004})
     ax = viz.velocity(settled, window=(0.01, 0.015)).axes[0]
     assert 0.0095 < ax.get_xlim()[0] and ax.get_xlim()[1] < 0.0155
     assert not [ln for ln in ax.get_lines() if ln.get_label() == "piston starts"]
     marks = [ln for ln in viz.velocity(settled).axes[0].get_lines()
              if ln.get_label() == "piston starts"]
     assert marks and marks[0].get_xdata()[0] == 0.004
-    no_piston = dataclasses.replace(settled, config={**settled.config, "piston": {"enabled": False}})
+    no_piston = dataclasses.replace(settled, config={**settled.config, "piston": {"enabled": False}},
+                                    derived={**settled.derived, "piston_start": 0.0, "vw": 0.0})
     assert not [ln for ln in viz.velocity(no_piston).axes[0].get_lines()
                 if ln.get_label() == "piston starts"]
 
