@@ -1,0 +1,57 @@
+"""The benchmark's cases: their names, ``--cases`` parsing and each case's configuration.
+
+Every case is the ``thesis`` preset resized to NX x NY x NZ, damped as the thesis
+(q), under ``load.compression = COMPRESSION`` (so the load scales with NZ), on the
+default base (5·NX x (NY+4)), with the piston moving from step 0
+(``run.settle_time = 0``) and the default ``[output]`` schedule of the schema.
+"""
+from __future__ import annotations
+
+import re
+
+from slipsim.errors import ConfigError
+
+#: The default cases: the thesis block, two growing blocks and 10^6 slider particles.
+STANDARD_CASES = ((10, 10, 4), (40, 40, 16), (100, 100, 40), (200, 200, 25))
+#: The case at which 2 threads are compared with 1 (when --threads is not given).
+THREADS_CASE = (100, 100, 40)
+#: Relative compression of the bottom layer by the load (scales the load with nz).
+COMPRESSION = 0.05
+#: The preset every case resizes.
+PRESET = "thesis"
+
+_CASE_RE = re.compile(r"^\s*(\d+)\s*[xX]\s*(\d+)\s*[xX]\s*(\d+)\s*$")
+
+
+def case_name(case) -> str:
+    """(10, 10, 4) -> ``"10x10x4"``."""
+    return "x".join(str(n) for n in case)
+
+
+def parse_cases(text: str) -> list[tuple[int, int, int]]:
+    """``"10x10x4,40x40x16"`` -> [(10, 10, 4), (40, 40, 16)] (ConfigError if malformed)."""
+    cases = []
+    for item in text.split(","):
+        m = _CASE_RE.match(item)
+        if not m:
+            raise ConfigError(f"--cases: expected NXxNYxNZ[,NXxNYxNZ...] such as "
+                              f"10x10x4,40x40x16 (got {item.strip()!r} in {text!r})")
+        cases.append(tuple(int(g) for g in m.groups()))
+    return cases
+
+
+def case_config(case, threads: int | None = None):
+    """The benchmark configuration of slider size ``case`` = (nx, ny, nz)."""
+    from slipsim.model.parameters import OutputConfig, load_config
+
+    nx, ny, nz = case
+    overrides = [f"slider.nx={nx}", f"slider.ny={ny}", f"slider.nz={nz}",
+                 f"load.compression={COMPRESSION}", "run.settle_time=0"]
+    # the schema's default output schedule (the thesis preset writes more often)
+    overrides += [f"output.{k}={f.default}" for k, f in OutputConfig.model_fields.items()]
+    if threads is not None:
+        overrides.append(f"integrator.threads={threads}")
+    try:
+        return load_config(PRESET, overrides)
+    except ConfigError as exc:
+        raise ConfigError(f"--cases {case_name(case)}: {exc}") from None
