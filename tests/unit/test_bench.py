@@ -92,17 +92,23 @@ def test_lammps_comparison_picks_the_fastest_configuration_that_ran():
 def test_memory_counts_the_arrays_the_simulation_allocated_once():
     cfg = case_config((6, 5, 3))
     Simulation(cfg)                               # compiled: later builds allocate only arrays
-    tracemalloc.start()
+    started = not tracemalloc.is_tracing()
+    if started:
+        tracemalloc.start()
     try:
+        before = tracemalloc.take_snapshot()
         sim = Simulation(cfg)
-        snapshot = tracemalloc.take_snapshot()
+        after = tracemalloc.take_snapshot()
     finally:
-        tracemalloc.stop()
-    numpy_domain = tracemalloc.DomainFilter(True, np.lib.tracemalloc_domain)
-    allocated = sum(s.size for s in snapshot.filter_traces([numpy_domain]).statistics("filename"))
+        if started:
+            tracemalloc.stop()
+    numpy_domain = [tracemalloc.DomainFilter(True, np.lib.tracemalloc_domain)]
+    allocated = sum(d.size_diff for d in after.filter_traces(numpy_domain).compare_to(
+        before.filter_traces(numpy_domain), "traceback"))
     state, static = Measured(cfg, 0.01, sim=sim).memory_bytes()
-    # every counted byte is a live NumPy buffer made by Simulation(cfg): no array counted twice
-    assert 0.9 * allocated <= state + static <= allocated
+    # every counted byte is a live NumPy buffer made by Simulation(cfg), none counted twice,
+    # and nothing it keeps is missed (but the seed sequence's 16-byte entropy pool)
+    assert allocated - 64 <= state + static <= allocated
 
 
 @pytest.mark.slow

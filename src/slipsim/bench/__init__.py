@@ -17,10 +17,10 @@ What is measured, per case (numbers in the text table and in ``--json``):
   says whether the kernels were compiled (``cold``), loaded from the cache (``warm``),
   or already compiled in this process (``in-process``), from the cache statistics of
   slipsim's Numba dispatchers.
-* ``state_bytes_per_particle`` -- ``.nbytes`` of every array the ``System`` holds (the
-  state, ``state_bytes``: what ``Simulation.save_state`` copies; and the static arrays,
-  ``static_bytes``: lattice masks, initial positions, base, cell grid) / n_slider.
-  Output buffers are not included.
+* ``state_bytes_per_particle`` -- ``.nbytes`` of every array the ``Simulation`` holds,
+  each memory block once (the state, ``state_bytes``: what ``Simulation.save_state``
+  copies; and the static arrays, ``static_bytes``: lattice masks, initial positions,
+  base, cell grid) / n_slider.  Output buffers are not included.
 * ``peak_rss_bytes_per_particle`` -- the process's peak RSS so far
   (``getrusage``) / n_slider; it includes the interpreter and Numba, and a case run
   after a bigger one inherits that one's peak.

@@ -2,7 +2,8 @@
 
 Only the public side of a :class:`~slipsim.engine.simulation.Simulation` is used
 (``Simulation(config)``, ``advance``, ``run``, ``save_state``/``restore_state``, the
-arrays reachable from ``.system``) and :func:`slipsim.runner.h5md_writer`.
+arrays it holds, reached through ``.system`` and its other attributes) and
+:func:`slipsim.runner.h5md_writer`.
 """
 from __future__ import annotations
 
@@ -31,20 +32,21 @@ def _array_bytes(obj, seen: set[int]) -> int:
     """Bytes of the arrays reachable from ``obj`` through containers and slipsim objects,
     each memory block counted once (a view counts its base)."""
     if isinstance(obj, np.ndarray):
-        root = obj
-        while isinstance(root.base, np.ndarray):
-            root = root.base
-        if id(root) in seen:
-            return 0
-        seen.add(id(root))
-        return root.nbytes
-    if isinstance(obj, (tuple, list)):
-        return sum(_array_bytes(v, seen) for v in obj)
-    if isinstance(obj, dict):
-        return sum(_array_bytes(v, seen) for v in obj.values())
-    if type(obj).__module__.startswith("slipsim.") and hasattr(obj, "__dict__"):
-        return sum(_array_bytes(v, seen) for v in vars(obj).values())
-    return 0
+        while isinstance(obj.base, np.ndarray):
+            obj = obj.base
+        items, size = (), obj.nbytes
+    elif isinstance(obj, (tuple, list)):
+        items, size = obj, 0
+    elif isinstance(obj, dict):
+        items, size = obj.values(), 0
+    elif type(obj).__module__.startswith("slipsim.") and hasattr(obj, "__dict__"):
+        items, size = vars(obj).values(), 0
+    else:
+        return 0
+    if id(obj) in seen:
+        return 0
+    seen.add(id(obj))
+    return size + sum(_array_bytes(v, seen) for v in items)
 
 
 def _cache_counts() -> tuple[int, int, str | None]:
@@ -151,9 +153,10 @@ class Measured:
 
     def memory_bytes(self) -> tuple[int, int]:
         """(state bytes, static bytes): what ``save_state`` copies (as saved here, so
-        no second copy raises the peak RSS), and the rest of the System's arrays."""
+        no second copy raises the peak RSS), and the rest of the arrays the Simulation
+        holds (those of its System, and any beside it)."""
         state = _array_bytes(self.saved, set())
-        return state, _array_bytes(self.sim.system, set()) - state
+        return state, _array_bytes(self.sim, set()) - state
 
     @property
     def median(self) -> float:

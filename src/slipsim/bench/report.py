@@ -133,7 +133,7 @@ class Report:
         say("")
         sched = "/".join(str(v) for v in result["cases"][0]["output_schedule"].values())
         say("Mpart-steps/s: slider particles x steps / seconds inside Simulation.advance")
-        say("state B/p: bytes of the System's arrays (state + static) per slider particle")
+        say("state B/p: bytes of the Simulation's arrays (state + static) per slider particle")
         say("peak RSS B/p: the process's peak RSS so far per slider particle")
         say(f"output %: share of run time spent on H5MD output at the default schedule "
             f"(series/fields/snapshots every {sched} steps), from each kind's measured "
