@@ -15,7 +15,7 @@ import pytest
 import slipsim
 from slipsim.bench import case_config, parse_cases
 from slipsim.bench.lammps import comparison
-from slipsim.bench.measure import Measured
+from slipsim.bench.measure import Measured, _array_bytes
 from slipsim.cli import main
 from slipsim.engine.simulation import Simulation
 from slipsim.errors import ConfigError
@@ -109,6 +109,12 @@ def test_memory_counts_the_arrays_the_simulation_allocated_once():
     # every counted byte is a live NumPy buffer made by Simulation(cfg), none counted twice,
     # and nothing it keeps is missed (but the seed sequence's 16-byte entropy pool)
     assert allocated - 64 <= state + static <= allocated
+
+
+def test_memory_walk_counts_each_memory_block_once():
+    a = np.zeros(100)
+    held = (a, a[10:], {"square": a.reshape(10, 10)}, [np.zeros(3, dtype=np.int32)])
+    assert _array_bytes(held, set()) == 100 * 8 + 3 * 4
 
 
 @pytest.mark.slow
