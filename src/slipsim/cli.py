@@ -48,10 +48,13 @@ def add_run_argument(p: argparse.ArgumentParser) -> None:
 
 def open_run_argument(path):
     """``open_run(path)``, an unreadable or missing run being a one-line RUN error."""
+    from slipsim.errors import CorruptFile
     from slipsim.io.reader import open_run
 
     try:
         return open_run(path)
+    except CorruptFile as exc:
+        raise ConfigError(f"RUN: {exc}") from None
     except FileNotFoundError as exc:
         raise ConfigError(f"RUN: {exc}") from None
     except OSError as exc:

@@ -17,3 +17,14 @@ class SimulationBlowUp(SlipsimError, RuntimeError):
     """The integration became unphysical (non-finite value, particle left the domain, ...)."""
 
     exit_code = 3
+
+
+class CorruptFile(ConfigError):
+    """A run file that is truncated, damaged or not written by slipsim."""
+
+
+class DiskFull(SlipsimError, OSError):
+    """An output could not be written for lack of space (ENOSPC, EDQUOT): what was
+    committed before stays readable."""
+
+    exit_code = 3

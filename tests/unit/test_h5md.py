@@ -65,27 +65,33 @@ def _check_values(run: RunData):
         assert np.all(np.diff(ds.step.values) > 0)
 
 
+def _text(v):
+    """A string attribute as str (run files store fixed-length UTF-8 strings: bytes in h5py)."""
+    return v.decode("utf-8") if isinstance(v, bytes) else v
+
+
 def test_h5md_root_creator_author_and_unit_attributes(tmp_path):
     _run(tmp_path)
     with h5py.File(tmp_path / "run.h5", "r") as f:  # a cleanly closed file opens without SWMR
-        assert list(f["h5md"].attrs["version"]) == [1, 1]
-        assert f["h5md/creator"].attrs["name"] == "slipsim"
-        assert f["h5md/creator"].attrs["version"] == "0.1.0-test"
-        assert isinstance(f["h5md/author"].attrs["name"], str)
+        attrs = lambda obj: {k: _text(v) for k, v in obj.attrs.items()}  # noqa: E731
+        assert list(attrs(f["h5md"])["version"]) == [1, 1]
+        assert attrs(f["h5md/creator"])["name"] == "slipsim"
+        assert attrs(f["h5md/creator"])["version"] == "0.1.0-test"
+        assert attrs(f["h5md/author"])["name"]
         for name, q in SERIES.items():
-            assert f[f"observables/{name}/value"].attrs["unit"] == q.unit
-            assert f[f"observables/{name}/time"].attrs["unit"] == "s"
+            assert attrs(f[f"observables/{name}/value"])["unit"] == q.unit
+            assert attrs(f[f"observables/{name}/time"])["unit"] == "s"
         for name, q in FIELDS.items():
-            assert f[f"observables/bottom/{name}/value"].attrs["unit"] == q.unit
+            assert attrs(f[f"observables/bottom/{name}/value"])["unit"] == q.unit
         for name, q in SNAPSHOT.items():
-            assert f[f"particles/slider/{name}/value"].attrs["unit"] == q.unit
+            assert attrs(f[f"particles/slider/{name}/value"])["unit"] == q.unit
         for part in ("slider", "base"):
             box = f[f"particles/{part}/box"]
             assert box.attrs["dimension"] == 3
             assert [b.decode() if isinstance(b, bytes) else b for b in box.attrs["boundary"]] == ["none"] * 3
-        assert f["particles/base/position"].attrs["unit"] == "m"
+        assert attrs(f["particles/base/position"])["unit"] == "m"
         p = f["parameters"]
-        assert p.attrs["seed"] == 1234 and p.attrs["version"] == "0.1.0-test"
+        assert p.attrs["seed"] == 1234 and attrs(p)["version"] == "0.1.0-test"
         assert (p.attrs["nx"], p.attrs["ny"], p.attrs["nz"]) == fake.SHAPE
         assert p["config_json"].asstr()[()] == fake.CONFIG_JSON
         assert dict(p["derived"].attrs) == fake.DERIVED

@@ -89,15 +89,25 @@ def _chunks(frame_shape: tuple[int, ...], max_frames: int) -> tuple[int, ...]:
     return (1, rows) + frame_shape[1:]
 
 
+def _fixed(text: str) -> np.ndarray:
+    """``text`` as a fixed-length UTF-8 string.  Never variable-length: HDF5 keeps those in
+    its global heap, the one metadata without a checksum, and loops for ever reading a
+    damaged one; everything else it can tell is damaged (see :mod:`slipsim.io.reader`)."""
+    b = text.encode("utf-8")
+    return np.array(b, dtype=h5py.string_dtype("utf-8", max(1, len(b))))
+
+
 def _attr_value(v):
-    """A value h5py can store as an attribute (scalars as they are, others as JSON)."""
+    """A value h5py can store as an attribute (numbers as they are, others as text)."""
     if isinstance(v, np.generic):
         v = v.item()
-    if isinstance(v, (bool, int, float, str)):
+    if isinstance(v, (bool, int, float)):
         return v
+    if isinstance(v, str):
+        return _fixed(v)
     if v is None:
-        return "null"
-    return json.dumps(v, default=str)
+        return _fixed("null")
+    return _fixed(json.dumps(v, default=str))
 
 
 def _author() -> str:
@@ -303,20 +313,19 @@ class H5MDWriter:
         nx, ny, nz = self.shape
         h5md = f.create_group("h5md")
         h5md.attrs["version"] = np.array([1, 1], dtype=np.int32)
-        h5md.create_group("author").attrs["name"] = _author()
+        h5md.create_group("author").attrs["name"] = _fixed(_author())
         creator = h5md.create_group("creator")
-        creator.attrs["name"] = "slipsim"
-        creator.attrs["version"] = str(version)
+        creator.attrs["name"] = _fixed("slipsim")
+        creator.attrs["version"] = _fixed(str(version))
 
         params = f.create_group("parameters")
-        params.attrs["version"] = str(version)
+        params.attrs["version"] = _fixed(str(version))
         params.attrs["seed"] = np.int64(seed)
         params.attrs["nx"] = np.int64(nx)
         params.attrs["ny"] = np.int64(ny)
         params.attrs["nz"] = np.int64(nz)
-        str_t = h5py.string_dtype("utf-8")
-        params.create_dataset("config_toml", data=config_toml, dtype=str_t)
-        params.create_dataset("config_json", data=config_json, dtype=str_t)
+        params.create_dataset("config_toml", data=_fixed(config_toml))
+        params.create_dataset("config_json", data=_fixed(config_json))
         dgrp = params.create_group("derived")
         for k, v in (derived or {}).items():
             dgrp.attrs[str(k)] = _attr_value(v)
@@ -338,7 +347,7 @@ class H5MDWriter:
                                                chunks=c, fillvalue=STEP_FILL)
                     time_ds = g.create_dataset("time", shape=(0,), maxshape=(None,), dtype=np.float64,
                                                chunks=c, fillvalue=np.nan)
-                    time_ds.attrs["unit"] = "s"
+                    time_ds.attrs["unit"] = _fixed("s")
                 else:  # H5MD: step and time may be shared between elements by hard links
                     g["step"] = step_ds
                     g["time"] = time_ds
@@ -352,7 +361,7 @@ class H5MDWriter:
                 v = g.create_dataset("value", shape=(0,) + shp, maxshape=(None,) + shp,
                                      dtype=np.float64, chunks=_chunks(shp, max_frames),
                                      fillvalue=np.nan, **kw)
-                v.attrs["unit"] = q.unit
+                v.attrs["unit"] = _fixed(q.unit)
                 values[qname] = v
                 shapes[qname] = shp
             return _Schedule(name, every, step_ds, time_ds, values, shapes)
@@ -370,7 +379,7 @@ class H5MDWriter:
         base_grp = parts.create_group("base")
         box(base_grp)
         bpos = base_grp.create_dataset("position", data=base)
-        bpos.attrs["unit"] = "m"
+        bpos.attrs["unit"] = _fixed("m")
 
         self._series, self._fields, self._snaps = series, fields, snaps
         self._schedules = (series, fields, snaps)

@@ -4,9 +4,19 @@ Works on finished runs, on runs still being written (the writer uses SWMR) and o
 whose writer was killed: the file is opened read-only in SWMR-read mode without file
 locking, and each schedule is cut to the rows whose ``step`` was committed (see
 :mod:`slipsim.io.h5md`).  Everything is loaded into memory and the file is closed.
+
+A truncated, damaged or foreign file raises :class:`~slipsim.errors.CorruptFile` within a
+second.  HDF5 re-reads checksummed metadata of a SWMR file after a mismatch (a live writer
+may be half-way through writing it), sleeping 1, 2, 4, ... ns between its 100 default
+attempts: on a file whose metadata is damaged for good that is 2^100 ns, a hang.  We allow
+:data:`READ_ATTEMPTS` (at most ~2^25 ns = 34 ms of retrying per damaged entry).  HDF5's own
+check of a truncated file (end of file before the end-of-address stored in the superblock)
+is skipped in SWMR mode, so it is done here.
 """
 from __future__ import annotations
 
+import ctypes
+import os
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -15,6 +25,7 @@ import h5py
 import numpy as np
 import xarray as xr
 
+from slipsim.errors import CorruptFile
 from slipsim.io.h5md import RUN_FILE
 from slipsim.observables import FIELDS, SERIES, SNAPSHOT
 
@@ -58,23 +69,56 @@ class RunData:
         )
 
 
-def _open(path: Path) -> h5py.File:
-    # swmr=True: required for a file whose writer is alive or was killed (its superblock
-    # still says "open for SWMR write"); locking=False: never wait for, or trip over, the
-    # writer's lock (and work on file systems without flock).
+#: Metadata read attempts in SWMR-read mode (see the module docstring).
+READ_ATTEMPTS = 25
+#: /parameters/derived values every reader of a run needs (lengths and times).
+REQUIRED_DERIVED = ("l0", "dt")
+
+
+def _set_read_attempts(fapl, attempts: int) -> None:
+    """``H5Pset_metadata_read_attempts``, which h5py does not wrap, from the HDF5 library h5py
+    links (found through h5py's own extension module); left at HDF5's default if absent."""
     try:
-        return h5py.File(path, "r", swmr=True, locking=False)
+        lib = ctypes.CDLL(h5py.defs.__file__)
+        fn = lib.H5Pset_metadata_read_attempts
+    except (OSError, AttributeError):
+        return
+    fn.argtypes, fn.restype = [ctypes.c_int64, ctypes.c_uint], ctypes.c_int
+    fn(fapl.id, attempts)
+
+
+def _open(path: Path) -> h5py.File:
+    # SWMR read: required for a file whose writer is alive or was killed (its superblock
+    # still says "open for SWMR write"); no file locking: never wait for, or trip over, the
+    # writer's lock (and work on file systems without flock).
+    fapl = h5py.h5p.create(h5py.h5p.FILE_ACCESS)
+    fapl.set_file_locking(False, True)
+    _set_read_attempts(fapl, READ_ATTEMPTS)
+    try:
+        f = h5py.File(h5py.h5f.open(os.fsencode(path), h5py.h5f.ACC_RDONLY | h5py.h5f.ACC_SWMR_READ,
+                                    fapl=fapl))
     except OSError:
         return h5py.File(path, "r", locking=False)  # e.g. a pre-v1.10 format file
+    size = os.path.getsize(path)
+    if f.id.get_filesize() > size:  # max(end of file, stored end of address)
+        f.close()
+        raise CorruptFile(f"truncated or corrupt file {path} ({size} bytes, its superblock "
+                          "says more)")
+    return f
+
+
+def _corrupt(file: Path, exc: BaseException) -> CorruptFile:
+    detail = " ".join(str(exc).split())[:200] or type(exc).__name__
+    return CorruptFile(f"truncated or corrupt file {file} ({detail})")
 
 
 def _scalar(v):
-    if isinstance(v, bytes):
-        return v.decode("utf-8")
     if isinstance(v, np.ndarray) and v.shape == ():
         v = v[()]
     if isinstance(v, np.generic):
-        return v.item()
+        v = v.item()
+    if isinstance(v, bytes):  # fixed-length strings
+        return v.decode("utf-8")
     return v
 
 
@@ -98,6 +142,11 @@ def _read_schedule(parent, names):
               and "value" in parent[n]]
     if not groups:
         return np.zeros(0, np.int64), np.zeros(0), {}
+    for n, g in groups:
+        for part in ("step", "time"):
+            if not isinstance(g.get(part), h5py.Dataset):
+                raise CorruptFile(f"truncated or corrupt file {parent.file.filename} "
+                                  f"(no {g.name}/{part})")
     # step first: whatever step row is on disk, its time and value rows were flushed before.
     steps = [g["step"][()] for _, g in groups]
     n = min(_committed(s) for s in steps)
@@ -196,13 +245,47 @@ def _snapshots(f, nx, ny, nz) -> xr.Dataset:
     return xr.Dataset(data_vars, coords=coords)
 
 
+def _require(f, file: Path) -> None:
+    """CorruptFile unless ``f`` has what every run file has (a killed run's too)."""
+    missing = [name for name in ("parameters/derived", "parameters/config_toml",
+                                 "particles/base/position") if name not in f]
+    if not missing:
+        attrs, derived = f["parameters"].attrs, f["parameters/derived"].attrs
+        missing = [f"parameters@{k}" for k in ("nx", "ny", "nz") if k not in attrs]
+        missing += [f"parameters/derived@{k}" for k in REQUIRED_DERIVED if k not in derived]
+    for parent, names, needed in (("observables", SERIES, SERIES),
+                                  ("observables/bottom", FIELDS, FIELDS),
+                                  ("particles/slider", SNAPSHOT, ("position", "velocity"))):
+        group = f.get(parent)
+        if isinstance(group, h5py.Group) and any(n in group for n in names):
+            missing += [f"{parent}/{n}" for n in needed if n not in group]
+    if missing:
+        raise CorruptFile(f"truncated or corrupt file {file} (no {', '.join(missing[:3])}"
+                          f"{' ...' if len(missing) > 3 else ''}); not a complete slipsim run")
+
+
 def open_run(path) -> RunData:
-    """Read a run directory (or its ``run.h5``) into memory; see :class:`RunData`."""
+    """Read a run directory (or its ``run.h5``) into memory; see :class:`RunData`.
+
+    Raises FileNotFoundError when there is no file, :class:`~slipsim.errors.CorruptFile`
+    when it is truncated, damaged or not a slipsim run.
+    """
     p = Path(path).resolve()  # a run given as "." or a bare run.h5 still has a directory name
     file = p / RUN_FILE if p.is_dir() else p
     if not file.is_file():
         raise FileNotFoundError(f"no run file at {file}")
+    try:
+        return _read(file)
+    except (CorruptFile, PermissionError):
+        raise
+    except (OSError, RuntimeError, KeyError, ValueError, TypeError, IndexError) as exc:
+        # h5py's errors of a damaged file (bad checksum, header, heap, B-tree, shape ...)
+        raise _corrupt(file, exc) from None
+
+
+def _read(file: Path) -> RunData:
     with _open(file) as f:
+        _require(f, file)
         params = f.get("parameters")
         pattrs = params.attrs if params is not None else {}
         nx, ny, nz = (int(_scalar(pattrs.get(k, 0))) for k in ("nx", "ny", "nz"))
