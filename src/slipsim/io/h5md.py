@@ -43,9 +43,20 @@ are buffered in memory and committed in two flushed phases: first ``time`` and e
 on disk too; ``step`` has fill value -1, and the reader keeps the rows before the first
 missing step.  Everything committed by the last complete flush survives a SIGKILL.
 Nothing here protects against power loss (no fsync): that is the OS page cache's business.
+
+Full disk
+---------
+HDF5 cannot recover from a failed write: once a flush has failed for lack of space, closing
+the file (or the interpreter's exit) crashes the process.  So before each flush the writer
+allocates the bytes it will need past the end of the file (``posix_fallocate``: the new
+chunks plus :data:`FLUSH_SLACK` of metadata) and HDF5 writes into blocks already
+reserved; when that allocation fails, :class:`~slipsim.errors.DiskFull` stops the run
+before HDF5 writes anything, and the file is closed with every frame of the previous
+flushes readable.  Where the file system cannot allocate ahead, nothing is reserved.
 """
 from __future__ import annotations
 
+import errno
 import getpass
 import json
 import os
@@ -56,6 +67,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from slipsim.errors import DiskFull
 from slipsim.io.files import default_mode, write_text
 from slipsim.io.reporters import Frame, Periodic
 from slipsim.observables import FIELDS, SERIES, SNAPSHOT
@@ -69,6 +81,10 @@ CONFIG_FILE = "config.toml"
 LIBVER = ("v110", "v110")
 #: Fill value of ``step`` datasets: marks rows whose step was never committed.
 STEP_FILL = -1
+
+#: Metadata one flush may add beyond the new chunks (measured up to 12 KiB; 10x that).
+FLUSH_SLACK = 128 << 10
+_FULL = (errno.ENOSPC, errno.EDQUOT)
 
 _TARGET_CHUNK_BYTES = 1 << 20  # ~1 MiB chunks
 _SERIES_CHUNK_FRAMES = 64
@@ -110,11 +126,37 @@ def _attr_value(v):
     return _fixed(json.dumps(v, default=str))
 
 
+def disk_full(path, exc: OSError, kept: str = "") -> DiskFull:
+    """The one-line error of an output ``path`` that ran out of space."""
+    return DiskFull(f"{path}: {os.strerror(exc.errno)}{kept}")
+
+
+def _stored_eoa(path) -> int | None:
+    """The end-of-address a closed file's v2/v3 superblock stores (None for other formats)."""
+    with open(path, "rb") as fh:
+        head = fh.read(36)
+    if len(head) < 36 or head[:8] != b"\x89HDF\r\n\x1a\n" or head[8] not in (2, 3) or head[9] != 8:
+        return None
+    return int.from_bytes(head[28:36], "little")
+
+
 def _author() -> str:
     try:
         return getpass.getuser()
     except Exception:  # no user name in some containers
         return "unknown"
+
+
+def _allocate(fd: int, offset: int, length: int) -> None:
+    """posix_fallocate, where the platform and file system have it (else nothing); OSError
+    only for lack of space."""
+    if not hasattr(os, "posix_fallocate"):
+        return
+    try:
+        os.posix_fallocate(fd, offset, length)
+    except OSError as exc:
+        if exc.errno in _FULL:
+            raise
 
 
 class _Schedule:
@@ -133,6 +175,7 @@ class _Schedule:
         self.shapes = shapes  # quantity name -> per-frame shape
         self.last_step = -1  # last step recorded (buffered or written)
         self.written = 0  # rows committed to the file
+        self.last_committed: int | None = None  # step of the last committed row
         self.pending = 0  # rows buffered, not yet written
         self.row_bytes = 16 + sum(8 * int(np.prod(sh, dtype=np.int64)) for sh in shapes.values())
         self._cap = 0
@@ -186,6 +229,18 @@ class _Schedule:
         self.pending = k + 1  # only now is the row part of the buffer
         self.last_step = int(step)
 
+    def new_chunk_bytes(self) -> int:
+        """Bytes of the chunks that writing the buffered rows allocates (whole chunks)."""
+        n0, n1 = self.written, self.written + self.pending
+        total = 0
+        for ds in (self.step_ds, self.time_ds, *self.values.values()):
+            c = ds.chunks
+            per_row_block = int(np.prod([-(-n // k) for n, k in zip(ds.shape[1:], c[1:])],
+                                        dtype=np.int64))
+            rows = -(-n1 // c[0]) - -(-n0 // c[0])
+            total += rows * per_row_block * int(np.prod(c, dtype=np.int64)) * ds.dtype.itemsize
+        return total
+
     def write_values(self) -> None:
         """Phase 1: append time and every value (not yet visible to readers: step is missing)."""
         k = self.pending
@@ -207,6 +262,7 @@ class _Schedule:
         self.step_ds.resize((n1,))
         self.step_ds[n0:n1] = self._steps[:k]
         self.written = n1
+        self.last_committed = int(self._steps[k - 1])
         self.pending = 0
 
 
@@ -267,10 +323,23 @@ class H5MDWriter:
         self._closed = False
         self._file: h5py.File | None = None
 
-        write_text(self.directory / CONFIG_FILE, config_toml)
+        try:
+            write_text(self.directory / CONFIG_FILE, config_toml)
+        except OSError as exc:
+            if exc.errno in _FULL:
+                raise disk_full(self.directory / CONFIG_FILE, exc) from None
+            raise
 
         # Build the whole file under a temporary name, switch it to SWMR, then link it.
         fd, tmp = tempfile.mkstemp(dir=self.directory, prefix=f".{RUN_FILE}.", suffix=".partial")
+        try:  # is there room for the empty file? (HDF5 must not find out by failing)
+            _allocate(fd, 0, base.nbytes + 2 * len(config_toml) + 2 * len(config_json)
+                      + 4 * FLUSH_SLACK)
+        except OSError as exc:
+            os.close(fd)
+            os.unlink(tmp)
+            raise disk_full(self.path, exc) from None
+        os.ftruncate(fd, 0)
         os.close(fd)
         os.chmod(tmp, default_mode())
         try:
@@ -410,11 +479,27 @@ class H5MDWriter:
         ):
             self.flush()
 
+    def _reserve(self) -> None:
+        """Allocate the space this flush will write (see "Full disk" in the module docstring);
+        DiskFull, with the buffered rows dropped, when there is none."""
+        f = self._file
+        need = FLUSH_SLACK + sum(s.new_chunk_bytes() for s in self._schedules)
+        try:
+            _allocate(f.id.get_vfd_handle(), f.id.get_filesize(), need)
+        except OSError as exc:
+            for s in self._schedules:
+                s.pending = 0
+            last = self._series.last_committed
+            kept = f"; the run stops here, frames up to step {last} are kept" if last is not None \
+                else "; the run stops here, before its first frame"
+            raise disk_full(self.path, exc, kept) from None
+
     def flush(self) -> None:
         """Write the buffered rows and flush the file (two phases: values, then steps)."""
         if self._file is None:
             return
         if any(s.pending for s in self._schedules):
+            self._reserve()
             for s in self._schedules:
                 s.write_values()
             self._file.flush()
@@ -435,7 +520,11 @@ class H5MDWriter:
             self.flush()
         finally:
             self._file = None
+            eoa = f.id.get_filesize()
             f.close()
+            # the space reserved past the last flush's end is no part of the file
+            if _stored_eoa(self.path) == eoa and os.path.getsize(self.path) > eoa:
+                os.truncate(self.path, eoa)
 
     def __enter__(self) -> "H5MDWriter":
         return self
