@@ -3,17 +3,21 @@
 Creates DIR (refusing to overwrite an existing run unless ``force``), writes
 ``DIR/run.h5`` (H5MD) and ``DIR/config.toml``, runs with progress, and closes
 every writer whatever happens, so that the data so far stays readable.
+
+``force`` replaces only slipsim's own outputs, and only once the new run has recorded its
+first frame: the old ones are set aside under hidden names and put back when the new run
+fails before that.
 """
 from __future__ import annotations
 
 import json
-import shutil
+import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 from ._version import __version__
-from .errors import ConfigError, SlipsimError
+from .errors import ConfigError, DiskFull, SlipsimError
 
 #: What ``--force`` removes from an existing run directory (slipsim's own outputs only).
 RUN_OUTPUTS = ("run.h5", "config.toml")
@@ -33,26 +37,82 @@ class RunSummary:
     threads: int
 
 
+def _is_slipsim_run(path: Path) -> bool:
+    """Whether ``path`` is an HDF5 file whose creator is slipsim (a killed run's too)."""
+    from .io.reader import _open
+
+    try:
+        with _open(path) as f:
+            name = f["h5md/creator"].attrs["name"]
+    except Exception:  # noqa: BLE001 - anything unreadable is not ours to delete
+        return False
+    return (name.decode() if isinstance(name, bytes) else name) == "slipsim"
+
+
 def check_directory(out: Path, force: bool) -> None:
-    """Refuse an output path that is a file, or a non-empty directory without ``force``."""
+    """Refuse an output path that is a file, a non-empty directory without ``force``, or with
+    ``force`` one whose run.h5/config.toml are not slipsim's files."""
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out: {out} exists and is not a directory")
     if out.exists() and any(out.iterdir()) and not force:
         raise ConfigError(f"--out: {out} already exists and is not empty "
                           "(use --force to overwrite its run)")
+    for name in RUN_OUTPUTS if force else ():
+        target = out / name
+        if not (target.exists() or target.is_symlink()):
+            continue
+        if target.is_symlink() or not target.is_file():
+            raise ConfigError(f"--force: {target} is not a file written by slipsim; "
+                              "--force replaces only those (move it away yourself)")
+        if name == RUN_OUTPUTS[0] and not _is_slipsim_run(target):
+            raise ConfigError(f"--force: {target} is not an HDF5 run file written by slipsim; "
+                              "--force replaces only those (move it away yourself)")
 
 
-def prepare_directory(out: Path) -> None:
-    """Create ``out``, removing slipsim's own outputs from it (after :func:`check_directory`)."""
-    if out.exists():
+class _SetAside:
+    """slipsim's old outputs in ``out``, renamed to hidden names until :meth:`drop` (the new
+    run has its first frame: delete them) or :meth:`restore` (it failed before: put back)."""
+
+    def __init__(self, out: Path):
+        self.out = out
+        self.moved: list[tuple[Path, Path]] = []
         for name in RUN_OUTPUTS:
             target = out / name
-            if target.is_dir():
-                shutil.rmtree(target)
-            elif target.exists():
-                target.unlink()
-    out.mkdir(parents=True, exist_ok=True)
+            if target.is_file():
+                aside = out / f".{name}.replaced-{os.getpid()}"
+                os.replace(target, aside)
+                self.moved.append((target, aside))
+
+    def drop(self) -> None:
+        for _, aside in self.moved:
+            aside.unlink(missing_ok=True)
+        self.moved = []
+
+    def restore(self) -> None:
+        for target, aside in self.moved:
+            os.replace(aside, target)  # replaces what the failed run wrote
+        self.moved = []
+
+
+class _FirstFrame:
+    """Reporter after the writer: commits the writer's first frame at once and drops the old
+    outputs set aside, then stays silent."""
+
+    def __init__(self, writer, aside: _SetAside):
+        self.writer, self.aside = writer, aside
+
+    def next_step(self, step):
+        return None if not self.aside.moved else self.writer.next_step(step)
+
+    def report(self, frame, final=False):
+        if self.aside.moved:
+            self.writer.flush()
+            if self.writer.committed:
+                self.aside.drop()
+
+    def close(self):
+        pass
 
 
 def h5md_writer(sim, out, **schedule):
@@ -80,22 +140,38 @@ def run(config, out, *, force: bool = False, progress=None, reporters=()) -> Run
     out = Path(out)
     check_directory(out, force)
     sim = Simulation(config)       # validates threads etc. before anything is written
-    prepare_directory(out)
-    writer = h5md_writer(sim, out)
-    all_reporters = [writer, *reporters]
-    start_step = sim.step
-    t0 = time.perf_counter()
     try:
-        sim.run(reporters=all_reporters, progress=progress)
-    except KeyboardInterrupt:
-        last = sim.observe_last(all_reporters)
-        raise Interrupted(f"interrupted at step {sim.step}; data up to step {last} saved "
-                          f"in {out / 'run.h5'}") from None
-    finally:
-        for r in all_reporters:
-            r.close()
-        if progress is not None and hasattr(progress, "close"):
-            progress.close()
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"--out: cannot create {out}: {exc.strerror or exc}") from None
+    aside = _SetAside(out)
+    writer = None
+    try:
+        try:
+            writer = h5md_writer(sim, out)
+        except DiskFull:
+            raise
+        except OSError as exc:
+            raise ConfigError(f"--out: cannot write in {out}: {exc.strerror or exc}") from None
+        all_reporters = [writer, _FirstFrame(writer, aside), *reporters]
+        start_step = sim.step
+        t0 = time.perf_counter()
+        try:
+            sim.run(reporters=all_reporters, progress=progress)
+        except KeyboardInterrupt:
+            last = sim.observe_last(all_reporters)
+            raise Interrupted(f"interrupted at step {sim.step}; data up to step {last} saved "
+                              f"in {out / 'run.h5'}") from None
+        finally:
+            for r in all_reporters:
+                r.close()
+            if progress is not None and hasattr(progress, "close"):
+                progress.close()
+    except BaseException:
+        if aside.moved and (writer is None or not writer.committed):
+            aside.restore()
+        raise
+    aside.drop()
     wall = time.perf_counter() - t0
     steps = sim.step - start_step
     return RunSummary(out, sim.derived.steps, sim.derived.steps * sim.derived.dt, wall,

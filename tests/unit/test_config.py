@@ -172,7 +172,7 @@ def test_int_is_accepted_where_a_float_is_expected():
         ("contact.adhesion=0.5", "contact.adhesion: must be in [1, 10] (got 0.5)"),
         ("load.compression=0.5", "load.compression: must be in [0, 0.5) (got 0.5)"),
         ("integrator.dt=0", "integrator.dt: must be > 0 (got 0)"),
-        ("seed=-1", "seed: must be ≥ 0 (got -1)"),
+        ("seed=-1", "seed: must be in [0, 9223372036854775807] (got -1)"),
         ("output.field_every=-1", "output.field_every: must be ≥ 0 (got -1)"),
         ("base.length=5", "base.length: must be ≥ slider.nx = 10 (got 5)"),
         ("base.width=9", "base.width: must be ≥ slider.ny = 10 (got 9)"),

@@ -460,6 +460,11 @@ class H5MDWriter:
         nexts = [n for s in self._schedules if (n := s.trigger.next_step(step)) is not None]
         return min(nexts) if nexts else None
 
+    @property
+    def committed(self) -> bool:
+        """Whether a frame has been committed to the file (readable from now on)."""
+        return any(s.written for s in self._schedules)
+
     def report(self, frame: Frame, final: bool = False) -> None:
         if self._closed:
             raise RuntimeError("H5MDWriter.report() after close()")

@@ -13,7 +13,23 @@ from typing import TYPE_CHECKING, ClassVar
 if TYPE_CHECKING:
     from slipsim.model.parameters import SimulationConfig
 
-__all__ = ["Derived", "derive", "calibration_warnings", "rayleigh_speed"]
+__all__ = ["Derived", "derive", "calibration_warnings", "rayleigh_speed", "check_derived"]
+
+#: Memory a particle needs at the least (state arrays, neighbour and junction tables, output
+#: buffers): what a configuration needs is checked against the machine's before allocating.
+BYTES_PER_PARTICLE = 1024
+#: Every integer of a run (steps, particle counts) is a 64-bit integer in the engine and file.
+INT_MAX = 2**63 - 1
+#: The settings each derived value comes from, for the error naming them.
+_SOURCES = {
+    "l0": "material.l0 / material.density", "density": "material.l0 / material.density",
+    "m0": "material.particle_mass", "E0": "material.youngs_modulus",
+    "vw": "piston.velocity", "g": "load.gravity / load.compression",
+    "compression": "load.gravity / load.compression", "steps": "run.steps / run.time",
+    "settle_steps": "run.settle_time", "weight": "load.gravity / load.compression",
+}
+_DEFAULT_SOURCE = "material.youngs_modulus, material.particle_mass, material.l0 / material.density"
+_COUNTS = ("nx", "ny", "nz", "n_slider", "n_bottom", "base_nx", "base_ny", "n_base")
 
 
 @dataclass(frozen=True)
@@ -153,6 +169,37 @@ def derive(cfg: "SimulationConfig") -> Derived:
         steps=steps, settle_steps=round(cfg.run.settle_time / dt),
         mass_total=mass_total, weight=mass_total * g,
     )
+
+
+def check_derived(d: Derived) -> None:
+    """ValueError naming the setting when a derived value is not finite, a length, mass or
+    time step is not positive, an integer does not fit 64 bits, or the particles cannot fit
+    in this machine's memory."""
+    for name, v in d.as_dict().items():
+        where = _SOURCES.get(name, _DEFAULT_SOURCE)
+        if isinstance(v, int) and not 0 <= v <= INT_MAX:
+            raise ValueError(f"{where}: must give {name} ≤ 2^63 - 1 (got {name} = {v:.4g})")
+        if not math.isfinite(v):
+            raise ValueError(f"{where}: must give a finite {name} (got {name} = {v})")
+    for name in ("l0", "m0", "dt", "tau", "k1"):
+        if not getattr(d, name) > 0:
+            raise ValueError(f"{_SOURCES.get(name, _DEFAULT_SOURCE)}: must give {name} > 0 "
+                             f"(got {name} = {getattr(d, name):.4g})")
+    need, have = (d.n_slider + d.n_base) * BYTES_PER_PARTICLE, _physical_memory()
+    if have is not None and need > have:
+        raise ValueError(
+            f"slider.nx, slider.ny, slider.nz, base.length, base.width: must fit in this "
+            f"machine's {have / 2**30:.3g} GiB of memory (got {d.n_slider} slider and "
+            f"{d.n_base} base particles, at least {need / 2**30:.3g} GiB)")
+
+
+def _physical_memory() -> int | None:
+    import os
+
+    try:
+        return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (AttributeError, ValueError, OSError):
+        return None
 
 
 def _rayleigh_determinant(x: float, c11: float, c12: float) -> float:

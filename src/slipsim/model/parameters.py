@@ -163,7 +163,7 @@ class OutputConfig(_Section):
 
 
 class SimulationConfig(_Section):
-    seed: int = Field(0, ge=0)
+    seed: int = Field(0, ge=0, le=2**63 - 1)
     slider: SliderConfig = Field(default_factory=SliderConfig)
     material: MaterialConfig = Field(default_factory=MaterialConfig)
     damping: DampingConfig = Field(default_factory=DampingConfig)
@@ -187,9 +187,15 @@ class SimulationConfig(_Section):
         if b.enabled and b.width < s.ny:
             raise ValueError(f"base.width: must be ≥ slider.ny = {s.ny} (got {b.width})")
 
-        from slipsim.model.derived import derive  # derived.py imports this module
+        from slipsim.model.derived import check_derived, derive  # derived.py imports this module
 
-        d = derive(self)
+        try:
+            d = derive(self)
+        except (OverflowError, ZeroDivisionError) as exc:  # e.g. a stiffness squared past 1e308
+            raise ValueError("material.youngs_modulus, material.particle_mass, material.l0 / "
+                             "material.density: must give finite derived parameters "
+                             f"(got {exc})") from None
+        check_derived(d)
         if d.dt >= d.dt_stable and not self.integrator.allow_unstable:
             raise ValueError(
                 f"integrator.dt: must be < {d.dt_stable:.4g} s for a stable integration "
@@ -297,8 +303,10 @@ def _model_at(loc: tuple) -> type[BaseModel] | None:
 
 
 def _num(v: Any) -> str:
-    """A bound, compactly (10000, 0.5)."""
-    return f"{v:g}" if isinstance(v, (int, float)) and not isinstance(v, bool) else repr(v)
+    """A bound, compactly (10000, 0.5; integers whole)."""
+    if isinstance(v, int) and not isinstance(v, bool):
+        return str(v)
+    return f"{v:g}" if isinstance(v, float) else repr(v)
 
 
 def _got(v: Any) -> str:
