@@ -3,14 +3,20 @@
 Each subcommand is a pair of functions (add its arguments, run it) registered
 in ``COMMANDS``; adding one is adding a row.  Errors derived from
 :class:`~slipsim.errors.SlipsimError` become one ``slipsim: error: ...`` line on
-stderr and the error's exit code; ``--debug`` shows the traceback instead.
+stderr and the error's exit code; ``--debug`` shows the traceback as well (same exit
+code).  An output that cannot be written is one line too: exit 3 for a full disk, else 2.
+SIGTERM stops a command like Ctrl-C, so temporary files are removed and a run records its
+last frame.
 """
 from __future__ import annotations
 
 import argparse
+import errno
 import json
 import os
+import signal
 import sys
+import traceback
 from typing import Callable, NamedTuple, Sequence
 
 from slipsim._version import __version__
@@ -253,19 +259,46 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not getattr(args, "_run", None):
         parser.print_help(sys.stderr)
         return 2
+    previous = signal.getsignal(signal.SIGTERM)
     try:
-        return int(args._run(args) or 0)
+        signal.signal(signal.SIGTERM, _terminate)
+    except ValueError:  # not the main thread
+        previous = None
+    try:
+        code = int(args._run(args) or 0)
+        sys.stdout.flush()  # a full stdout fails here, not at exit
+        return code
     except BrokenPipeError:  # e.g. `slipsim info --json | head`
         sys.stdout = open(os.devnull, "w")
         return 0
     except SlipsimError as exc:
-        if args.debug:
-            raise
-        message = " ".join(str(exc).splitlines()) or type(exc).__name__
-        print(f"slipsim: error: {message}", file=sys.stderr)
-        return exc.exit_code
+        return _error(args, " ".join(str(exc).splitlines()) or type(exc).__name__, exc.exit_code)
+    except OSError as exc:  # an output that cannot be written (stdout, --out)
+        if exc.errno in (errno.ENOSPC, errno.EDQUOT) and _is_stdout(exc):
+            sys.stdout = open(os.devnull, "w")
+        where = exc.filename if exc.filename is not None else "stdout" if _is_stdout(exc) else ""
+        text = f"{where}: {exc.strerror or exc}" if where else str(exc.strerror or exc)
+        return _error(args, text, 3 if exc.errno in (errno.ENOSPC, errno.EDQUOT) else 2)
     except KeyboardInterrupt:
-        if args.debug:
-            raise
-        print("slipsim: interrupted", file=sys.stderr)
-        return 130
+        return _error(args, "interrupted", 130, prefix="slipsim: ")
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _terminate(signum, frame):
+    raise KeyboardInterrupt
+
+
+def _is_stdout(exc: OSError) -> bool:
+    return exc.filename is None and exc.errno in (errno.ENOSPC, errno.EDQUOT, errno.EIO)
+
+
+def _error(args, message: str, code: int, prefix: str = "slipsim: error: ") -> int:
+    """Print the one-line error (after the traceback with ``--debug``); return ``code``."""
+    if args.debug:
+        traceback.print_exc()
+    if len(message) > 500:  # never echo a huge input whole
+        message = message[:500] + " ..."
+    print(f"{prefix}{message}", file=sys.stderr)
+    return code

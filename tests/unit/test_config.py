@@ -416,11 +416,14 @@ def test_cli_bad_file_exits_2_with_one_line_and_no_traceback(tmp_path, capsys):
     assert err == "slipsim: error: slider.nx: must be in [2, 10000] (got 0)\n"
 
 
-def test_cli_debug_shows_the_exception(tmp_path):
+def test_cli_debug_shows_the_exception_and_keeps_the_exit_code(tmp_path, capsys):
     p = tmp_path / "bad.toml"
     p.write_text("seed = -1\n")
-    with pytest.raises(ConfigError):
-        main(["--debug", "info", str(p)])
+    for argv in (["--debug", "info", str(p)], ["info", str(p), "--debug"]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert "Traceback" in err and "ConfigError" in err
+        assert err.strip().splitlines()[-1].startswith("slipsim: error: seed: must be in [0, ")
 
 
 def test_cli_usage_error_exits_2(capsys):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 from dataclasses import fields
 
 from slipsim.cli import add_run_argument, open_run_argument
@@ -38,14 +39,16 @@ def parameters(pairs: list[str]):
     for pair in pairs:
         name, sep, text = pair.partition("=")
         if not sep or name not in known:
-            raise ConfigError(f"--set: NAME must be one of {', '.join(sorted(known))} (got {pair!r})")
+            raise ConfigError(f"--set: NAME must be one of {', '.join(sorted(known))} (got {pair[:60]!r})")
         if name == "slip_quantity":
             values[name] = text
             continue
         try:
             values[name] = int(text) if name in ("n_frequencies", "min_columns") else float(text)
         except ValueError:
-            raise ConfigError(f"--set {name}: must be a number (got {text!r})") from None
+            raise ConfigError(f"--set {name}: must be a number (got {text[:40]!r})") from None
+        if not math.isfinite(values[name]):
+            raise ConfigError(f"--set {name}: must be a finite number (got {text[:40]!r})")
     return Parameters(**values)
 
 

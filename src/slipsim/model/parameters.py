@@ -265,26 +265,37 @@ def _apply_override(raw: dict[str, Any], item: str, set_by_override: set) -> Non
     parts = tuple(p.strip() for p in key.split("."))
     if not sep or not all(parts) or len(parts) > 2:
         raise ConfigError(
-            f"--set {item}: expected KEY=VALUE with KEY as section.key or a top-level key "
+            f"--set {_clip(item)}: expected KEY=VALUE with KEY as section.key or a top-level key "
             "(e.g. slider.nx=20, seed=3)"
         )
     parsed = _parse_value(value.strip())
-    if len(parts) == 1:
-        old = raw.get(parts[0])
-        if isinstance(old, dict) and isinstance(parsed, dict):
-            raw[parts[0]] = {**old, **parsed}
-        else:
-            raw[parts[0]] = parsed
+    if len(parts) == 1 and isinstance(parsed, dict) and isinstance(raw.get(parts[0]), dict):
+        # the table form `run={steps=10}` is one override per key
+        for name, v in parsed.items():
+            _set_key(raw, (parts[0], str(name)), v, item, set_by_override)
+    elif len(parts) == 1:
+        raw[parts[0]] = parsed
+        set_by_override.add(parts)
     else:
-        section, name = parts
-        table = raw.setdefault(section, {})
-        if not isinstance(table, dict):
-            raise ConfigError(f"--set {item}: {section} is not a table (got {table!r})")
-        table[name] = parsed
-        other = _EXCLUSIVE.get(parts)
-        if other and other not in set_by_override:
-            table.pop(other[1], None)
+        _set_key(raw, parts, parsed, item, set_by_override)
+
+
+def _set_key(raw: dict, parts: tuple[str, str], value: Any, item: str, set_by_override: set) -> None:
+    """``raw[section][name] = value``, dropping the exclusive partner the file gave."""
+    section, name = parts
+    table = raw.setdefault(section, {})
+    if not isinstance(table, dict):
+        raise ConfigError(f"--set {_clip(item)}: {section} is not a table (got {_clip(repr(table))})")
+    table[name] = value
+    other = _EXCLUSIVE.get(parts)
+    if other and other not in set_by_override:
+        table.pop(other[1], None)
     set_by_override.add(parts)
+
+
+def _clip(text: str, n: int = 60) -> str:
+    """``text``, cut to ``n`` characters for an error message."""
+    return text if len(text) <= n else text[:n] + "..."
 
 
 # ----------------------------------------------------------------------------
@@ -315,7 +326,7 @@ def _got(v: Any) -> str:
         return "true" if v else "false"
     if isinstance(v, dict):
         return "a table"
-    return repr(v)
+    return _clip(repr(v))
 
 
 def _range_text(loc: tuple) -> str | None:

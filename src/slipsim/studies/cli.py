@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
 from slipsim.errors import ConfigError
@@ -13,8 +14,8 @@ def _positive(text: str) -> float:
         v = float(text)
     except ValueError:
         v = float("nan")
-    if not v > 0:
-        raise argparse.ArgumentTypeError(f"must be a time > 0 s (got {text!r})")
+    if not 0 < v < math.inf:
+        raise argparse.ArgumentTypeError(f"must be a finite time > 0 s (got {text[:40]!r})")
     return v
 
 

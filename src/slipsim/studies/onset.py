@@ -15,7 +15,7 @@ from statistics import median
 from slipsim.analysis.inputs import load_start
 from slipsim.analysis.spectra import dominant_frequencies, field_frequencies
 from slipsim.analysis.summary import Parameters, analyze, fmt, slip_analyses
-from slipsim.errors import SlipsimError
+from slipsim.errors import ConfigError
 from slipsim.studies.common import (
     CHOSEN,
     Row,
@@ -42,11 +42,13 @@ def regions(run) -> tuple[tuple[float, float], tuple[float, float]]:
     events, _ = slip_analyses(run, (load_start(run), t_end))
     first = next((e for e in events if e["global_slip"]), None)
     if first is None:
-        raise SlipsimError("onset study: the run has no global slip, so no region 1")
+        raise ConfigError(f"--time: the onset run must reach a global slip (got none by "
+                          f"t = {t_end:.4g} s, so no region 1); give a longer --time")
     t1 = first["end_time"]
     later = run.fields.time.values[run.fields.time.values > t1]
     if later.size == 0:
-        raise SlipsimError("onset study: the first global slip runs to the end, so no region 2")
+        raise ConfigError(f"--time: the onset run must outlast its first global slip (got one "
+                          f"running to t = {t_end:.4g} s, so no region 2); give a longer --time")
     return (load_start(run), t1), (float(later[0]), t_end)
 
 

@@ -29,6 +29,8 @@ from slipsim.viz.data import bottom_field, color_limits, window_frames
 from slipsim.viz.names import ANIMATION_FORMATS, BOTTOM, PARTICLE, VIEWS
 from slipsim.viz.style import RC, caption, label, new_figure, output_path
 
+#: Frames per second an animation may have (ffmpeg refuses rates far outside).
+FPS = (0.1, 1000.0)
 #: 8 × 4.8 in at 100 dpi: 800 × 480 pixels, multiples of 16 as H.264 wants.
 SIZE, DPI = (8.0, 4.8), 100
 
@@ -52,8 +54,8 @@ def _check(view, field, fps):
     if field not in allowed:
         raise ConfigError(f"--field: for --view {view} must be one of {', '.join(allowed)} "
                           f"(got {field!r})")
-    if not (np.isfinite(fps) and fps > 0):
-        raise ConfigError(f"--fps: must be finite and > 0 (got {fps})")
+    if not FPS[0] <= fps <= FPS[1]:
+        raise ConfigError(f"--fps: must be in [{FPS[0]:g}, {FPS[1]:g}] (got {fps:g})")
     return field
 
 

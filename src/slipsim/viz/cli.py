@@ -6,7 +6,9 @@ command runs.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+from pathlib import Path
 
 from slipsim.cli import add_run_argument, open_run_argument
 from slipsim.errors import ConfigError
@@ -43,6 +45,21 @@ def window(args, name="window"):
         raise ConfigError(f"--{name}{str(exc).removeprefix('--window')}") from None
 
 
+def refuse_run_files(run, out) -> None:
+    """ConfigError when the output path ``out`` is the run's own data file or configuration."""
+    from slipsim.io.h5md import CONFIG_FILE
+
+    if out is None:
+        return
+    p = Path(out)
+    for own in (run.path, run.directory / CONFIG_FILE):
+        same = (os.path.samefile(p, own) if p.exists() and own.exists()
+                else p.resolve() == own.resolve())
+        if same:
+            raise ConfigError(f"--out: must not be the run's own {own.name}, which it would "
+                              f"replace (got {out})")
+
+
 # ----------------------------------------------------------------------------- export-vtk
 
 
@@ -56,6 +73,7 @@ def run_export_vtk(args) -> int:
     from slipsim.viz.vtk import export_vtk
 
     run = open_run_argument(args.run)
+    refuse_run_files(run, args.out)
     progress = _progress("files", run.snapshots.sizes.get("time", 0), args.quiet)
     path = export_vtk(run, args.out, progress)
     if progress is not None:
@@ -114,8 +132,6 @@ def _draw(name, run, args, w, zoom):
 
 
 def run_plot(args) -> int:
-    from pathlib import Path
-
     from slipsim.viz.data import needs
     from slipsim.viz.style import save
 
@@ -123,6 +139,7 @@ def run_plot(args) -> int:
         raise ConfigError(f"--dpi: must be in {DPI[0]}..{DPI[1]} (got {args.dpi})")
     w, zoom = window(args), window(args, "zoom")
     run = open_run_argument(args.run)
+    refuse_run_files(run, args.out)
     names = args.figure or list(FIGURES)
     if not args.figure:  # by default, skip what the run did not record
         for name in list(names):
@@ -172,6 +189,7 @@ def run_animate(args) -> int:
 
     w = window(args)
     run = open_run_argument(args.run)
+    refuse_run_files(run, args.out)
     progress = _progress("frames", len(frames(run, args.view, args.every, w)[1]), args.quiet)
     path = animate(run, args.out, args.view, args.field, args.fps, args.format, args.every, w,
                    progress)
@@ -196,5 +214,7 @@ def run_report(args) -> int:
     from slipsim.viz.html_report import report
 
     w = window(args)
-    print(report(open_run_argument(args.run), args.out, args.max_frames, w))
+    run = open_run_argument(args.run)
+    refuse_run_files(run, args.out)
+    print(report(run, args.out, args.max_frames, w))
     return 0
