@@ -53,9 +53,13 @@ def check_directory(out: Path, force: bool) -> None:
     """Refuse an output path that is a file, a non-empty directory without ``force``, or with
     ``force`` one whose run.h5/config.toml are not slipsim's files."""
     out = Path(out)
-    if out.exists() and not out.is_dir():
+    try:
+        exists = out.exists()
+    except OSError as exc:  # e.g. a name too long
+        raise ConfigError(f"--out: cannot use {out}: {exc.strerror or exc}") from None
+    if exists and not out.is_dir():
         raise ConfigError(f"--out: {out} exists and is not a directory")
-    if out.exists() and any(out.iterdir()) and not force:
+    if exists and any(out.iterdir()) and not force:
         raise ConfigError(f"--out: {out} already exists and is not empty "
                           "(use --force to overwrite its run)")
     for name in RUN_OUTPUTS if force else ():

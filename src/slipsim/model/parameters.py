@@ -254,7 +254,7 @@ def _parse_value(text: str) -> Any:
     # TOML value syntax, falling back to a bare string (`--set base.distribution=gaussian`).
     try:
         parsed = tomllib.loads(f"v = {text}")
-    except tomllib.TOMLDecodeError:
+    except ValueError:  # TOMLDecodeError, or an integer of more than 4300 digits
         return text
     return parsed["v"] if parsed.keys() == {"v"} else text
 
