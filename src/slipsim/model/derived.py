@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import cmath
 import math
+from decimal import Decimal
 from dataclasses import dataclass, fields
 from typing import TYPE_CHECKING, ClassVar
 
@@ -27,6 +28,9 @@ _SOURCES = {
     "vw": "piston.velocity", "g": "load.gravity / load.compression",
     "compression": "load.gravity / load.compression", "steps": "run.steps / run.time",
     "settle_steps": "run.settle_time", "weight": "load.gravity / load.compression",
+    "nx": "slider.nx", "ny": "slider.ny", "nz": "slider.nz",
+    "n_slider": "slider.nx, slider.ny, slider.nz", "n_bottom": "slider.nx, slider.ny",
+    "base_nx": "base.length", "base_ny": "base.width", "n_base": "base.length, base.width",
 }
 _DEFAULT_SOURCE = "material.youngs_modulus, material.particle_mass, material.l0 / material.density"
 _COUNTS = ("nx", "ny", "nz", "n_slider", "n_bottom", "base_nx", "base_ny", "n_base")
@@ -178,7 +182,7 @@ def check_derived(d: Derived) -> None:
     for name, v in d.as_dict().items():
         where = _SOURCES.get(name, _DEFAULT_SOURCE)
         if isinstance(v, int) and not 0 <= v <= INT_MAX:
-            raise ValueError(f"{where}: must give {name} ≤ 2^63 - 1 (got {name} = {v:.4g})")
+            raise ValueError(f"{where}: must give {name} ≤ 2^63 - 1 (got {name} = {Decimal(v):.4g})")
         if not math.isfinite(v):
             raise ValueError(f"{where}: must give a finite {name} (got {name} = {v})")
     for name in ("l0", "m0", "dt", "tau", "k1"):
