@@ -191,7 +191,7 @@ def test_animate_refuses_a_suffix_other_than_the_format(run_dir, tmp_path, capsy
 @pytest.mark.parametrize("fps", ["inf", "nan", "0"])
 def test_animate_refuses_fps_that_is_not_a_finite_positive_number(run_dir, tmp_path, capsys, fps):
     assert main(["animate", str(run_dir), "--fps", fps, "--out", str(tmp_path / "x.gif")]) == 2
-    _one_line_error(capsys, "--fps: must be finite and > 0")
+    _one_line_error(capsys, "--fps: must be in [0.1, 1000]")
 
 
 def test_every_counts_from_the_window_start(run, run_dir, tmp_path, capsys):
