@@ -60,6 +60,7 @@ def test_every_command_refuses_a_truncated_file_within_seconds(good, tmp_path):
 
 _ZERO_EACH_BLOCK = """
 import sys, time
+import numpy as np
 from slipsim.errors import CorruptFile
 from slipsim.io.reader import open_run
 path, size = sys.argv[1], int(sys.argv[2])
@@ -71,7 +72,9 @@ for off in range(0, size, 4096):
         f.write(bytes(min(4096, size - off)))
     t = time.monotonic()
     try:
-        open_run(path)
+        run = open_run(path)
+        for ds in (run.series, run.fields, run.snapshots):  # what every reader relies on
+            assert (np.diff(ds.time.values) > 0).all() and np.isfinite(ds.time.values).all()
         what = 'ok'
     except CorruptFile:
         what = 'corrupt'

@@ -163,6 +163,9 @@ def _read_schedule(parent, names):
         values[name] = v
     step = step[:n]
     time = time_ds[:n].astype(np.float64)
+    if not (np.isfinite(time).all() and (np.diff(time) > 0).all()):  # time = step * dt
+        raise CorruptFile(f"truncated or corrupt file {parent.file.filename} "
+                          f"(the times of {parent.name} do not increase)")
     out = {name: (np.asarray(v[:n], dtype=np.float64), _scalar(v.attrs.get("unit", ""))) for name, v in values.items()}
     return step, time, out
 
