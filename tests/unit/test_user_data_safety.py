@@ -189,6 +189,8 @@ def test_a_full_stdout_is_one_line_exit_3(real_run):
     (["analyze", "RUN", "--set", "segment_time=1e400"], 2, "--set segment_time: must be a finite"),
     (["animate", "RUN", "--fps", "1e-9", "--quiet"], 2, "--fps: must be in [0.1, 1000]"),
     (["study", "onset", "--time", "inf", "--out", "STUDY"], 2, "--time: must be a finite time"),
+    (["study", "onset", "--time", "1e-6", "--no-sensitivity", "--quiet", "--out", "STUDY"], 2,
+     "--time: the onset run must reach a global slip"),
     (["info", "thesis", "--set", "seed=" + "9" * 5_000_000], 2, "seed: must be an integer in [0, "),
 ])
 def test_options_out_of_range_are_one_line_naming_the_option(real_run, tmp_path, capsys, argv,
