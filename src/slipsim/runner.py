@@ -172,7 +172,9 @@ def run(config, out, *, force: bool = False, progress=None, reporters=()) -> Run
             if progress is not None and hasattr(progress, "close"):
                 progress.close()
     except BaseException:
-        if aside.moved and (writer is None or not writer.committed):
+        if writer is not None and writer.committed:
+            aside.drop()  # the new run has frames (stopped, blown up, interrupted)
+        else:
             aside.restore()
         raise
     aside.drop()

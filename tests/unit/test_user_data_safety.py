@@ -258,3 +258,20 @@ def test_enospc_of_an_output_is_exit_3(real_run, tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(files.os, "fsync", full)
     assert main(["report", str(real_run), "--out", str(tmp_path / "report.html")]) == 3
     assert _one_line(capsys.readouterr().err).endswith("report.html: No space left on device")
+
+
+def test_run_into_a_read_only_file_system_is_one_line_exit_2(tmp_path, capsys):
+    mnt = tmp_path / "ro"
+    mnt.mkdir()
+    if not hasattr(os, "geteuid") or os.geteuid() != 0:
+        pytest.skip("mounting a file system needs root")
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "ro,size=1m", "tmpfs", str(mnt)],
+                      capture_output=True).returncode != 0:
+        pytest.skip("cannot mount a tmpfs here")
+    try:
+        for out in (mnt, mnt / "new"):
+            assert main(["run", "thesis", "--out", str(out), *QUICK]) == 2
+            line = _last_line(capsys.readouterr().err)
+            assert line.startswith("slipsim: error: --out: cannot ") and "Read-only" in line, line
+    finally:
+        subprocess.run(["umount", str(mnt)], check=True)
