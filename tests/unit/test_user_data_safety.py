@@ -209,6 +209,9 @@ def test_the_table_form_of_set_drops_the_exclusive_partner_like_the_dotted_form(
         cfg = load_config("thesis", [override])  # the preset gives run.time
         assert (cfg.run.steps, cfg.run.time) == (10, None), override
     assert load_config("thesis", ["material={density=1000.0}"]).material.l0 is None
+    for overrides in (["run.steps=10", "run.time=1.0"], ["run={steps=10}", "run.time=1.0"]):
+        with pytest.raises(slipsim.errors.ConfigError, match="give either steps or time"):
+            load_config(None, overrides)  # both given by the user: neither is dropped
 
 
 def test_sigterm_stops_animate_without_leaving_a_temporary_file(real_run, tmp_path):

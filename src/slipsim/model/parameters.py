@@ -269,7 +269,7 @@ def _apply_override(raw: dict[str, Any], item: str, set_by_override: set) -> Non
             "(e.g. slider.nx=20, seed=3)"
         )
     parsed = _parse_value(value.strip())
-    if len(parts) == 1 and isinstance(parsed, dict) and isinstance(raw.get(parts[0]), dict):
+    if len(parts) == 1 and isinstance(parsed, dict) and isinstance(raw.get(parts[0], {}), dict):
         # the table form `run={steps=10}` is one override per key
         for name, v in parsed.items():
             _set_key(raw, (parts[0], str(name)), v, item, set_by_override)
