@@ -79,9 +79,10 @@ def _set_read_attempts(fapl, attempts: int) -> None:
     """``H5Pset_metadata_read_attempts``, which h5py does not wrap, from the HDF5 library h5py
     links (found through h5py's own extension module); left at HDF5's default if absent."""
     try:
-        lib = ctypes.CDLL(h5py.defs.__file__)
-        fn = lib.H5Pset_metadata_read_attempts
-    except (OSError, AttributeError):
+        from h5py import defs
+
+        fn = ctypes.CDLL(defs.__file__).H5Pset_metadata_read_attempts
+    except (ImportError, OSError, AttributeError):
         return
     fn.argtypes, fn.restype = [ctypes.c_int64, ctypes.c_uint], ctypes.c_int
     fn(fapl.id, attempts)
