@@ -17,7 +17,7 @@ import tomli_w
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from slipsim.errors import ConfigError
-from slipsim.model.derived import derive, stability_problem
+from slipsim.model.derived import check_derived, derive, stability_problem
 
 __all__ = [
     "SliderConfig", "MaterialConfig", "DampingConfig", "BaseConfig", "ContactConfig",
@@ -164,7 +164,7 @@ class OutputConfig(_Section):
 
 
 class SimulationConfig(_Section):
-    seed: int = Field(0, ge=0)
+    seed: int = Field(0, ge=0, le=2**63 - 1)
     slider: SliderConfig = Field(default_factory=SliderConfig)
     material: MaterialConfig = Field(default_factory=MaterialConfig)
     damping: DampingConfig = Field(default_factory=DampingConfig)
@@ -207,13 +207,21 @@ def load_config(
 
 
 def validate_config(raw: dict[str, Any]) -> SimulationConfig:
-    """Validate a plain dict; errors become one-line ConfigErrors.  The time step's
-    stability needs the derived parameters, so it is checked here, after the schema."""
+    """Validate a plain dict; errors become one-line ConfigErrors.  What needs the derived
+    parameters (every one finite and in range, the time step's stability) is checked
+    here, after the schema."""
     try:
         cfg = SimulationConfig.model_validate(raw)
     except ValidationError as exc:
         raise ConfigError(_format_validation_error(exc)) from None
-    unstable = stability_problem(derive(cfg))
+    try:
+        d = derive(cfg)
+    except (OverflowError, ZeroDivisionError) as exc:  # e.g. a stiffness squared past 1e308
+        raise ConfigError("material.youngs_modulus, material.particle_mass, material.l0 / "
+                          "material.density: must give finite derived parameters "
+                          f"(got {exc})") from None
+    check_derived(d)
+    unstable = stability_problem(d)
     if unstable is not None and not cfg.integrator.allow_unstable:
         raise ConfigError(f"{unstable}; set integrator.allow_unstable = true to run anyway")
     return cfg
@@ -245,7 +253,7 @@ def _parse_value(text: str) -> Any:
     # TOML value syntax, falling back to a bare string (`--set base.distribution=gaussian`).
     try:
         parsed = tomllib.loads(f"v = {text}")
-    except tomllib.TOMLDecodeError:
+    except ValueError:  # TOMLDecodeError, or an integer of more than 4300 digits
         return text
     return parsed["v"] if parsed.keys() == {"v"} else text
 
@@ -256,26 +264,37 @@ def _apply_override(raw: dict[str, Any], item: str, set_by_override: set) -> Non
     parts = tuple(p.strip() for p in key.split("."))
     if not sep or not all(parts) or len(parts) > 2:
         raise ConfigError(
-            f"--set {item}: expected KEY=VALUE with KEY as section.key or a top-level key "
+            f"--set {_clip(item)}: expected KEY=VALUE with KEY as section.key or a top-level key "
             "(e.g. slider.nx=20, seed=3)"
         )
     parsed = _parse_value(value.strip())
-    if len(parts) == 1:
-        old = raw.get(parts[0])
-        if isinstance(old, dict) and isinstance(parsed, dict):
-            raw[parts[0]] = {**old, **parsed}
-        else:
-            raw[parts[0]] = parsed
+    if len(parts) == 1 and isinstance(parsed, dict) and isinstance(raw.get(parts[0], {}), dict):
+        # the table form `run={steps=10}` is one override per key
+        for name, v in parsed.items():
+            _set_key(raw, (parts[0], str(name)), v, item, set_by_override)
+    elif len(parts) == 1:
+        raw[parts[0]] = parsed
+        set_by_override.add(parts)
     else:
-        section, name = parts
-        table = raw.setdefault(section, {})
-        if not isinstance(table, dict):
-            raise ConfigError(f"--set {item}: {section} is not a table (got {table!r})")
-        table[name] = parsed
-        other = _EXCLUSIVE.get(parts)
-        if other and other not in set_by_override:
-            table.pop(other[1], None)
+        _set_key(raw, parts, parsed, item, set_by_override)
+
+
+def _set_key(raw: dict, parts: tuple[str, str], value: Any, item: str, set_by_override: set) -> None:
+    """``raw[section][name] = value``, dropping the exclusive partner the file gave."""
+    section, name = parts
+    table = raw.setdefault(section, {})
+    if not isinstance(table, dict):
+        raise ConfigError(f"--set {_clip(item)}: {section} is not a table (got {_clip(repr(table))})")
+    table[name] = value
+    other = _EXCLUSIVE.get(parts)
+    if other and other not in set_by_override:
+        table.pop(other[1], None)
     set_by_override.add(parts)
+
+
+def _clip(text: str, n: int = 60) -> str:
+    """``text``, cut to ``n`` characters for an error message."""
+    return text if len(text) <= n else text[:n] + "..."
 
 
 # ----------------------------------------------------------------------------
@@ -294,8 +313,10 @@ def _model_at(loc: tuple) -> type[BaseModel] | None:
 
 
 def _num(v: Any) -> str:
-    """A bound, compactly (10000, 0.5)."""
-    return f"{v:g}" if isinstance(v, (int, float)) and not isinstance(v, bool) else repr(v)
+    """A bound, compactly (10000, 0.5; integers whole)."""
+    if isinstance(v, int) and not isinstance(v, bool):
+        return str(v)
+    return f"{v:g}" if isinstance(v, float) else repr(v)
 
 
 def _got(v: Any) -> str:
@@ -304,7 +325,7 @@ def _got(v: Any) -> str:
         return "true" if v else "false"
     if isinstance(v, dict):
         return "a table"
-    return repr(v)
+    return _clip(repr(v))
 
 
 def _range_text(loc: tuple) -> str | None:
