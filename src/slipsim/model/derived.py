@@ -26,36 +26,24 @@ __all__ = ["Derived", "derive", "calibration_warnings", "rayleigh_speed", "stabi
 BYTES_PER_PARTICLE = 1024
 #: Every integer of a run (steps, particle counts) is a 64-bit integer in the engine and file.
 INT_MAX = 2**63 - 1
-#: The settings each derived value comes from, for the error naming them.
-_SOURCES = {
-    "l0": "material.l0 / material.density", "density": "material.l0 / material.density",
-    "m0": "material.particle_mass", "E0": "material.youngs_modulus",
-    "vw": "piston.velocity", "g": "load.gravity / load.compression",
-    "compression": "load.gravity / load.compression", "steps": "run.steps / run.time",
-    "settle_steps": "run.settle_time", "weight": "load.gravity / load.compression",
-    "nx": "slider.nx", "ny": "slider.ny", "nz": "slider.nz",
-    "n_slider": "slider.nx, slider.ny, slider.nz", "n_bottom": "slider.nx, slider.ny",
-    "base_nx": "base.length", "base_ny": "base.width", "n_base": "base.length, base.width",
-    "normal_load": "load.gravity / load.compression", "piston_start": "run.settle_time",
-    "run_time": "run.steps / run.time",
-}
-_DEFAULT_SOURCE = "material.youngs_modulus, material.particle_mass, material.l0 / material.density"
-_COUNTS = ("nx", "ny", "nz", "n_slider", "n_bottom", "base_nx", "base_ny", "n_base")
+#: The settings most derived values come from (the lattice's stiffness, time scales, ...).
+_MATERIAL = "material.youngs_modulus, material.particle_mass, material.l0 / material.density"
 
 
-def _unit(unit: str):
-    """A field of :class:`Derived` with its SI unit (listed by ``Derived.units``)."""
-    return field(metadata={"unit": unit})
+def _unit(unit: str, source: str = _MATERIAL):
+    """A field of :class:`Derived` with its SI unit (listed by ``Derived.units``) and the
+    settings it comes from (named when a configuration gives it an impossible value)."""
+    return field(metadata={"unit": unit, "source": source})
 
 
 @dataclass(frozen=True)
 class Derived:
     """Derived parameters in SI units; ``Derived.units`` maps each name to its unit."""
 
-    l0: float = _unit("m")
-    m0: float = _unit("kg")
-    E0: float = _unit("Pa")
-    density: float = _unit("kg/m^3")
+    l0: float = _unit("m", "material.l0 / material.density")
+    m0: float = _unit("kg", "material.particle_mass")
+    E0: float = _unit("Pa", "material.youngs_modulus")
+    density: float = _unit("kg/m^3", "material.l0 / material.density")
     k1: float = _unit("N/m")
     k2: float = _unit("N/m")
     kb: float = _unit("N/m")
@@ -69,31 +57,31 @@ class Derived:
     omega_max_dt: float = _unit("1")
     gamma_max: float = _unit("1/s")
     dt_stable: float = _unit("s")
-    vw: float = _unit("m/s")
-    g: float = _unit("m/s^2")
-    compression: float = _unit("1")
+    vw: float = _unit("m/s", "piston.velocity")
+    g: float = _unit("m/s^2", "load.gravity / load.compression")
+    compression: float = _unit("1", "load.gravity / load.compression")
     gravity_max: float = _unit("m/s^2")
     c_L: float = _unit("m/s")
     c_T: float = _unit("m/s")
     c_R: float = _unit("m/s")
-    nx: int = _unit("1")
-    ny: int = _unit("1")
-    nz: int = _unit("1")
-    n_slider: int = _unit("1")
-    n_bottom: int = _unit("1")
-    base_nx: int = _unit("1")
-    base_ny: int = _unit("1")
-    n_base: int = _unit("1")
-    steps: int = _unit("1")
-    settle_steps: int = _unit("1")
-    mass_total: float = _unit("kg")
-    weight: float = _unit("N")
+    nx: int = _unit("1", "slider.nx")
+    ny: int = _unit("1", "slider.ny")
+    nz: int = _unit("1", "slider.nz")
+    n_slider: int = _unit("1", "slider.nx, slider.ny, slider.nz")
+    n_bottom: int = _unit("1", "slider.nx, slider.ny")
+    base_nx: int = _unit("1", "base.length")
+    base_ny: int = _unit("1", "base.width")
+    n_base: int = _unit("1", "base.length, base.width")
+    steps: int = _unit("1", "run.steps / run.time")
+    settle_steps: int = _unit("1", "run.settle_time")
+    mass_total: float = _unit("kg", "material.particle_mass, slider.nx, slider.ny, slider.nz")
+    weight: float = _unit("N", "load.gravity / load.compression")
     #: the total normal load pressing the slider on the base (what friction coefficients divide by)
-    normal_load: float = _unit("N")
+    normal_load: float = _unit("N", "load.gravity / load.compression")
     #: when the piston starts to move (the end of run.settle_time; 0 without a piston)
-    piston_start: float = _unit("s")
+    piston_start: float = _unit("s", "run.settle_time")
     #: simulated time of the whole run, steps × dt
-    run_time: float = _unit("s")
+    run_time: float = _unit("s", "run.steps / run.time")
 
     units: ClassVar[dict[str, str]]
 
@@ -198,16 +186,17 @@ def check_derived(d: Derived) -> None:
     """ConfigError naming the setting when a derived value is not finite, a length, mass or
     time step is not positive, an integer does not fit 64 bits, or the particles cannot fit
     in this machine's memory."""
+    sources = {f.name: f.metadata["source"] for f in fields(d)}
     for name, v in d.as_dict().items():
-        where = _SOURCES.get(name, _DEFAULT_SOURCE)
         if isinstance(v, int) and not 0 <= v <= INT_MAX:
-            raise ConfigError(f"{where}: must give {name} ≤ 2^63 - 1 (got {name} = {Decimal(v):.4g})")
+            raise ConfigError(f"{sources[name]}: must give {name} ≤ 2^63 - 1 "
+                              f"(got {name} = {Decimal(v):.4g})")
         if not math.isfinite(v):
-            raise ConfigError(f"{where}: must give a finite {name} (got {name} = {v})")
+            raise ConfigError(f"{sources[name]}: must give a finite {name} (got {name} = {v})")
     for name in ("l0", "m0", "dt", "tau", "k1"):
         if not getattr(d, name) > 0:
-            raise ConfigError(f"{_SOURCES.get(name, _DEFAULT_SOURCE)}: must give {name} > 0 "
-                             f"(got {name} = {getattr(d, name):.4g})")
+            raise ConfigError(f"{sources[name]}: must give {name} > 0 "
+                              f"(got {name} = {getattr(d, name):.4g})")
     need, have = (d.n_slider + d.n_base) * BYTES_PER_PARTICLE, _physical_memory()
     if have is not None and need > have:
         raise ConfigError(
