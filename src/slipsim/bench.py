@@ -16,9 +16,9 @@ What is measured, per case (numbers in the text table and in ``--json``):
   an immediate rebuild of the same case (already compiled in memory), and ``cache``
   says whether the kernel was compiled (``cold``), loaded from the cache (``warm``),
   or already compiled in this process (``in-process``), from Numba's dispatcher stats.
-* ``state_bytes_per_particle`` -- ``.nbytes`` of every array the ``System`` holds (the
-  per-run state named by ``System._STATE`` plus the static arrays: lattice masks,
-  initial positions, base, cell grid) / n_slider.  Output buffers are not included.
+* ``state_bytes_per_particle`` -- ``.nbytes`` of every array the ``System`` holds
+  (``System.array_bytes``: the state and per-step work arrays plus the static arrays:
+  lattice masks, initial positions, base, cell grid) / n_slider.  Output buffers are not included.
 * ``peak_rss_bytes_per_particle`` -- the process's peak RSS so far
   (``getrusage``) / n_slider; it includes the interpreter and Numba, and a case run
   after a bigger one inherits that one's peak.
@@ -141,16 +141,9 @@ def _peak_rss_bytes() -> int:
     return int(peak if sys.platform == "darwin" else peak * 1024)
 
 
-def _array_bytes(obj) -> int:
-    import numpy as np
-
-    return sum(v.nbytes for v in vars(obj).values() if isinstance(v, np.ndarray))
-
-
 def system_bytes(system) -> tuple[int, int]:
-    """(state bytes, static bytes) of a System: ``System._STATE`` arrays, all the others."""
-    state = sum(getattr(system, n).nbytes for n in system._STATE)
-    return state, _array_bytes(system) - state + _array_bytes(system.grid)
+    """(state bytes, static bytes) of a System: its per-run arrays, its static ones."""
+    return system.array_bytes()
 
 
 def _kernel_cache_counts() -> tuple[int, int, str | None]:

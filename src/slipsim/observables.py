@@ -2,7 +2,7 @@
 
 One place for the vocabulary shared by the engine (which computes these), the
 writers (which store them) and the readers (which label them).  Definitions
-follow MODEL.md §5 / thesis §5.4.4.
+follow thesis §5.4.4 (docs/model.md, "Observables").
 """
 from __future__ import annotations
 

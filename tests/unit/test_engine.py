@@ -22,28 +22,71 @@ def kernel_forces(sim):
     vel = s.lattice(s.vel, b).reshape(3, -1).T.copy()
     sim._advance_kernel(sim.step, 1)
     new_vel = s.lattice(s.vel, 1 - b).reshape(3, -1).T.copy()
+    c, m = s.contacts, len(s.base.position)
     out = dict(total=sim.derived.m0 * (new_vel - vel) / sim.derived.dt,
-               contact_force=(s.contact_force - s.contact_damping * vel[:s.contact_count.size].T).T,
-               contact_count=s.contact_count.copy(), pos=pos, vel=vel,
-               dissipation=s.dissipation.copy() - saved["dissipation"])
+               contact_force=(c.force - c.damping * vel[:c.count.size].T).T,
+               contact_count=c.count.copy(), pos=pos, vel=vel,
+               dissipation=c.dissipation - saved["contacts.dissipation"],
+               break_loss=c.loss.copy(), joined=contacts.pairs(s.table.base, m),
+               broken=contacts.pairs(c.broken, m))
     s.restore_state(saved)
     return out
+
+
+def assert_kernel_step_equals_numpy_twin(sim):
+    """One compiled step against the NumPy twin from the same state; returns both."""
+    k = kernel_forces(sim)
+    ref = reference_forces(sim.system, sim.derived, k["pos"], k["vel"], sim.step * sim.derived.dt)
+    scale = sim.derived.k1 * sim.derived.l0
+    # forces are sums of ~20 terms of size ~k1·l0·strain: round-off ~1e-15 relative to k1·l0
+    np.testing.assert_allclose(k["total"], ref["total"], rtol=0, atol=1e-11 * scale)
+    np.testing.assert_array_equal(k["contact_count"], ref["contact_count"])
+    np.testing.assert_array_equal(k["joined"], ref["joined"])
+    np.testing.assert_array_equal(k["broken"], ref["broken"])
+    np.testing.assert_allclose(k["contact_force"], ref["contact_force"], rtol=0,
+                               atol=1e-11 * scale)
+    np.testing.assert_allclose(k["dissipation"], ref["dissipation_rate"] * sim.derived.dt,
+                               rtol=1e-10, atol=1e-30)
+    # a break releases ½ kb (r − l0)² ~ kb·l0²·1e-3: round-off far below 1e-12 of it
+    np.testing.assert_allclose(k["break_loss"], ref["break_loss"], rtol=1e-12,
+                               atol=1e-15 * sim.derived.kb * sim.derived.l0 ** 2)
+    return k, ref
 
 
 def test_compiled_forces_equal_numpy_twin_with_every_interaction_active():
     sim = Simulation(make_config(*ROUGH))
     sim.advance(300)       # landed, sliding, junctions forming and breaking
-    k = kernel_forces(sim)
-    ref = reference_forces(sim.system, sim.derived, k["pos"], k["vel"], sim.step * sim.derived.dt)
+    k, _ = assert_kernel_step_equals_numpy_twin(sim)
     assert k["contact_count"].sum() > 0 and np.abs(k["vel"]).max() > 0
-    scale = sim.derived.k1 * sim.derived.l0
-    # forces are sums of ~20 terms of size ~k1·l0·strain: round-off ~1e-15 relative to k1·l0
-    np.testing.assert_allclose(k["total"], ref["total"], rtol=0, atol=1e-11 * scale)
-    np.testing.assert_array_equal(k["contact_count"], ref["contact_count"])
-    np.testing.assert_allclose(k["contact_force"], ref["contact_force"], rtol=0,
-                               atol=1e-11 * scale)
-    np.testing.assert_allclose(k["dissipation"], ref["dissipation_rate"] * sim.derived.dt,
-                               rtol=1e-10, atol=1e-30)
+
+
+@pytest.mark.parametrize("contact", [
+    ("contact.adhesion=1.05",),
+    ("contact.adhesion=1.5", "contact.critical_force=200", "contact.irreversible=true"),
+], ids=["adhesive-reach", "critical-force-irreversible"])
+def test_compiled_junction_rules_equal_numpy_twin_while_adhesive_junctions_break(contact):
+    sim = Simulation(make_config(*ROUGH, "piston.velocity=1.0", "run.settle_time=0", *contact))
+    sim.advance(200)
+    irreversible = "contact.irreversible=true" in contact
+    checked = breaking = broken_for_good = 0
+    for _ in range(5000):
+        # find the steps at which junctions break, and check those (and a few others)
+        saved = sim.save_state()
+        n_broken = int(sim.system.contacts.n_broken.sum())
+        sim.advance(1)
+        broke = sim.system.contacts.loss.sum() > 0
+        if broke or checked < 5:
+            sim.restore_state(saved)
+            k, ref = assert_kernel_step_equals_numpy_twin(sim)
+            assert k["joined"].sum() > 0
+            checked += 1
+            breaking += int(broke)
+            broken_for_good += int(ref["broken"].sum()) - n_broken
+            sim.advance(1)
+        if breaking >= 3 and (broken_for_good > 0 or not irreversible):
+            break
+    assert breaking >= 3
+    assert (broken_for_good > 0) if irreversible else (broken_for_good == 0)
 
 
 def test_spring_twin_gives_equal_and_opposite_forces():
@@ -62,10 +105,27 @@ def test_junction_pushes_only_in_compression():
     near = np.array([[0.0, 0.0, 0.9]])
     far = np.array([[0.0, 0.0, 1.1]])
     v = np.zeros((1, 3))
-    el, _, count, _ = contacts.forces_reference(near, v, base, kb=10.0, l0=1.0, eta_b=0.0)
-    assert count[0] == 1 and el[0, 2] == pytest.approx(10.0 * 0.1)   # kb·(l0 − r), upward
-    el, _, count, _ = contacts.forces_reference(far, v, base, kb=10.0, l0=1.0, eta_b=0.0)
-    assert count[0] == 0 and np.all(el == 0)
+    c = contacts.forces_reference(near, v, base, kb=10.0, l0=1.0, eta_b=0.0)
+    assert c["count"][0] == 1 and c["elastic"][0, 2] == pytest.approx(10.0 * 0.1)  # upward
+    c = contacts.forces_reference(far, v, base, kb=10.0, l0=1.0, eta_b=0.0)
+    assert c["count"][0] == 0 and np.all(c["elastic"] == 0)
+
+
+def test_junction_twin_keeps_an_adhesive_junction_until_its_reach_or_critical_force():
+    base = np.zeros((1, 3))
+    v = np.zeros((1, 3))
+    joined = np.ones((1, 1), dtype=bool)
+    at = lambda z, **kw: contacts.forces_reference(  # noqa: E731
+        np.array([[0.0, 0.0, z]]), v, base, kb=10.0, l0=1.0, eta_b=0.0, joined=joined, **kw)
+    c = at(1.2, reach=1.5)
+    assert c["count"][0] == 1 and c["elastic"][0, 2] == pytest.approx(-10.0 * 0.2)  # pulls
+    c = at(1.6, reach=1.5)
+    assert c["count"][0] == 0 and c["loss"][0] == pytest.approx(0.5 * 10.0 * 0.6 ** 2)
+    c = at(1.2, reach=1.5, f_critical=1.0, irreversible=True)   # tension 2 > Fc
+    assert c["count"][0] == 0 and c["broken"][0, 0]
+    c = contacts.forces_reference(np.array([[0.0, 0.0, 0.9]]), v, base, kb=10.0, l0=1.0,
+                                  eta_b=0.0, broken=c["broken"])
+    assert c["count"][0] == 0                                    # never again
 
 
 def run_arrays(*overrides):
@@ -98,20 +158,31 @@ def test_same_seed_gives_identical_data_and_another_seed_another_base():
     b_sim, b = run_arrays("seed=11")
     c_sim, c = run_arrays("seed=12")
     assert_identical(a, b)
-    np.testing.assert_array_equal(a_sim.system.base, b_sim.system.base)
-    assert not np.array_equal(a_sim.system.base, c_sim.system.base)
+    np.testing.assert_array_equal(a_sim.system.base.position, b_sim.system.base.position)
+    assert not np.array_equal(a_sim.system.base.position, c_sim.system.base.position)
     assert not np.array_equal(a.positions[-1], c.positions[-1])
 
 
-def test_recorded_junction_energy_equals_the_numpy_twin():
+def test_recorded_junction_energy_is_the_potential_of_the_kernels_junction_forces():
     sim = Simulation(make_config(*ROUGH))
     rec = Recorder(every=400)
     sim.run(reporters=[rec])
     s, d = sim.system, sim.derived
-    bottom = s.lattice(s.pos, rec.steps[-1] % 2)[:, 0].reshape(3, -1).T
-    expected = contacts.junction_energy_reference(bottom, s.base, s.junctions, d.kb, d.l0)
-    assert expected > 0
-    assert rec.series[-1]["energy_contacts"] == pytest.approx(expected, rel=1e-12)
+    # the last step's junction forces were computed from these positions and this table
+    bottom = s.lattice(s.pos, rec.steps[-1] % 2)[:, 0].reshape(3, -1).copy()
+    assert rec.series[-1]["energy_contacts"] == sim.junction_energy(bottom)
+    joined = np.flatnonzero(s.contacts.count)
+    assert joined.size > 5
+    h = 1e-7 * d.l0
+    for i in joined[:5]:
+        for c in range(3):
+            up, down = bottom.copy(), bottom.copy()
+            up[c, i] += h
+            down[c, i] -= h
+            force = -(sim.junction_energy(up) - sim.junction_energy(down)) / (2 * h)
+            # central difference: error ~ kb h² / l0 and round-off ~ 1e-16 E / h
+            assert force == pytest.approx(s.contacts.force[c, i], rel=1e-5,
+                                          abs=1e-6 * d.kb * d.l0)
 
 
 def test_compiled_spring_energy_equals_the_numpy_twin():
@@ -120,7 +191,7 @@ def test_compiled_spring_energy_equals_the_numpy_twin():
     sim.run(reporters=[rec])
     s, d = sim.system, sim.derived
     pos = s.lattice(s.pos, rec.steps[-1] % 2)
-    expected = springs.lattice_energy(pos, d.k1, d.k2, d.l0)
+    expected = springs.lattice_energy_reference(pos, d.k1, d.k2, d.l0)
     assert expected > 0
     assert rec.series[-1]["energy_springs"] == pytest.approx(expected, rel=1e-12)
 
@@ -138,3 +209,53 @@ def test_restoring_a_saved_state_continues_bit_for_bit():
     np.testing.assert_array_equal(np.array(first.positions), np.array(again.positions))
     np.testing.assert_array_equal(first.column("energy_dissipated"),
                                   again.column("energy_dissipated"))
+
+
+class Cumulative(Recorder):
+    """A recorder of fields that also keeps the frames' cumulative quantities."""
+
+    def __init__(self, every):
+        super().__init__(every=every, fields=True)
+        self.cumulative, self.since = [], []
+
+    def report(self, frame, final=False):
+        super().report(frame, final)
+        self.cumulative.append(frame.cumulative())
+        self.since.append(frame.since)
+
+
+class Marking(Cumulative):
+    """... that marks an interval at each of its frames."""
+
+    def marks_interval(self, step):
+        return bool(self.steps) and self.steps[-1] == step
+
+
+def test_interval_fields_add_up_to_the_cumulative_ones_and_start_at_each_mark():
+    sim = Simulation(make_config(*ROUGH))
+    rec = Marking(every=100)
+    sim.run(reporters=[rec])
+    assert rec.steps == [0, 100, 200, 300, 400] and rec.since == [0, 0, 100, 200, 300]
+    for key in ("dissipation", "displacement"):
+        total = np.cumsum([f[key] for f in rec.fields], axis=0)
+        cumulative = np.array([c[key] for c in rec.cumulative])
+        assert np.abs(cumulative).max() > 0
+        np.testing.assert_allclose(total, cumulative, rtol=1e-12, atol=1e-15 * np.abs(total).max())
+
+
+def test_a_reporter_that_does_not_mark_leaves_the_intervals_of_one_that_does_unchanged():
+    alone = Marking(every=100)
+    Simulation(make_config(*ROUGH)).run(reporters=[alone])
+    marking, other = Marking(every=100), Recorder(every=30, fields=True)
+    Simulation(make_config(*ROUGH)).run(reporters=[marking, other])
+    assert other.steps[:3] == [0, 30, 60]
+    assert_identical(alone, marking)
+
+
+def test_without_a_mark_the_interval_fields_are_the_cumulative_ones():
+    rec = Cumulative(every=100)
+    Simulation(make_config(*ROUGH)).run(reporters=[rec])
+    assert set(rec.since) == {0}
+    for key in ("dissipation", "displacement"):
+        assert np.abs(rec.fields[-1][key]).max() > 0
+        np.testing.assert_array_equal(rec.fields[-1][key], rec.cumulative[-1][key])

@@ -5,39 +5,31 @@ import numpy as np
 import pytest
 
 from helpers import Recorder, make_config
-from slipsim.engine.kernels import StepParams, _junctions
+from slipsim.engine.kernels import _junctions
 from slipsim.engine.simulation import Simulation
+from slipsim.engine.system import base_with_grid, junction_table
 from slipsim.interactions.contacts import ERR_OVERCOMPRESSED
-from slipsim.model.base import CellGrid
 
 L0, KB = 1.0e-3, 5.0e5
-
-
-def params(adhesion=1.0, f_critical=np.inf, irreversible=False, grid=None):
-    return StepParams(
-        dt=1e-6, m0=1e-3, g=0.0, x_w0=0.0, vw=0.0, settle_time=0.0, kw=0.0, piston_on=False,
-        l0=L0, kb=KB, eta_b=0.0, reach=adhesion * L0, f_critical=f_critical,
-        irreversible=irreversible, base_on=True, grid_x=float(grid.origin[0]),
-        grid_y=float(grid.origin[1]), grid_cell=grid.cell, grid_nx=grid.ncx, grid_ny=grid.ncy,
-        x_lo=-1.0, x_hi=1.0, y_lo=-1.0, y_hi=1.0, z_lo=-1.0, z_hi=1.0)
 
 
 class OneJunction:
     """A bottom particle above a single base particle at the origin."""
 
-    def __init__(self, **kw):
-        self.base = np.zeros((1, 3))
-        self.grid = CellGrid(self.base, L0)
-        self.prm = params(grid=self.grid, **kw)
+    def __init__(self, adhesion=1.0, f_critical=np.inf, irreversible=False):
+        self.base = base_with_grid(np.zeros((1, 3)), L0)
+        # the junction law: l0, kb, reach, critical force, irreversible
+        self.law = (L0, KB, adhesion * L0, f_critical, irreversible)
         self.jl = np.full(8, -1, dtype=np.int64)
+        self.columns = np.zeros((8, 0))
         self.broken = np.full(4, -1, dtype=np.int64)
         self.n_broken = 0
         self.last_search = np.full(4, -1.0)
 
     def at(self, height, x=0.0, y=0.0):
         fx, fy, fz, n, loss, self.n_broken, err = _junctions(
-            x, y, height, self.prm, self.base, self.grid.start, self.grid.items, self.jl,
-            self.broken, self.n_broken, self.last_search)
+            x, y, height, self.base, *self.law, self.jl, self.columns, self.broken,
+            self.n_broken, self.last_search)
         return fz, n, loss, err
 
 
@@ -125,18 +117,19 @@ def test_skipping_the_junction_search_gives_bit_for_bit_the_run_that_searches_ev
     skipping, searching = Simulation(cfg), Simulation(cfg)
     skipping.advance(1500)
     for _ in range(1500):
-        searching.system.junction_search[:, 3] = -1.0      # forget every promise
+        searching.system.contacts.search[:, 3] = -1.0      # forget every promise
         searching.advance(1)
-    searched = skipping.system.junction_search
+    searched = skipping.system.contacts.search
     assert (searched[:, 3] > 0).mean() > 0.5                 # the skip was in use
-    assert skipping.system.contact_count.sum() > 0
+    assert skipping.system.contacts.count.sum() > 0
     if contact:
-        assert skipping.system.n_broken.sum() > 10           # junctions broke for good
+        assert skipping.system.contacts.n_broken.sum() > 10  # junctions broke for good
     moved = (skipping.system.lattice(skipping.system.pos, 0)[0]
              - skipping.system.initial_positions[:, 0].reshape(3, 6, 8))
     assert moved.mean() > 0.5 * skipping.derived.l0                      # it slid
-    for name in ("pos", "vel", "junctions", "broken", "contact_force", "acc"):
-        assert np.array_equal(getattr(skipping.system, name), getattr(searching.system, name))
+    a, b = skipping.system.state_arrays(), searching.system.state_arrays()
+    for name in ("pos", "vel", "table.base", "contacts.broken", "contacts.force", "totals.acc"):
+        assert np.array_equal(a[name], b[name])
 
 
 def test_a_junction_driven_into_the_base_is_reported():
@@ -155,6 +148,43 @@ def test_energy_budget_closes_with_adhesive_junctions_breaking():
     mech = sum(rec.column(k) for k in ("energy_kinetic", "energy_springs", "energy_contacts",
                                         "energy_piston", "energy_gravity"))
     budget = mech - mech[0] - (rec.column("work_piston") - rec.column("energy_dissipated"))
-    assert sim.system.n_broken.sum() > 0          # some junctions broke for good
+    assert sim.system.contacts.n_broken.sum() > 0  # some junctions broke for good
     # the same bound as the damped budget without adhesion (tests/physics)
     assert np.abs(budget).max() < 5e-3 * rec.column("energy_dissipated")[-1]
+
+
+def test_a_per_junction_column_moves_with_its_junction_and_changes_nothing_else():
+    cfg = make_config("slider.nx=8", "slider.ny=6", "slider.nz=3", "piston.velocity=1.0",
+                      "run.settle_time=0.002", "contact.adhesion=1.5",
+                      "contact.critical_force=150", "contact.irreversible=true", source="thesis")
+    plain, tagged = Simulation(cfg), Simulation(cfg)
+    plain.advance(600)
+    tagged.advance(600)
+    s = tagged.system
+    # one extra column, tagging every junction with its base index + 1
+    table = s.table
+    s.table = junction_table(*table.base.shape, columns=1)
+    s.table.base[...] = table.base
+    tag = s.table.columns[..., 0]
+    tag[...] = np.where(s.table.base >= 0, s.table.base + 1.0, 0.0)
+    moved = formed = 0
+    for _ in range(5000):
+        if moved and formed and s.contacts.n_broken.sum():
+            break
+        before = s.table.base.copy()
+        plain.advance(1)
+        tagged.advance(1)
+        after = s.table.base
+        on = after >= 0
+        new = on & ~(after[:, :, None] == before[:, None, :]).any(axis=2)
+        # kept junctions carry their tag, wherever compaction moved them; new ones start at 0
+        np.testing.assert_array_equal(tag[on & ~new], after[on & ~new] + 1.0)
+        np.testing.assert_array_equal(tag[new], 0.0)
+        moved += int((on & ~new & (after != before)).sum())
+        formed += int(new.sum())
+        tag[new] = after[new] + 1.0
+    assert moved > 0 and formed > 0 and s.contacts.n_broken.sum() > 0
+    a, b = plain.system.state_arrays(), s.state_arrays()
+    for name in a:
+        if name != "table.columns":
+            assert np.array_equal(a[name], b[name]), name

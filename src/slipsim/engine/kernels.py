@@ -35,24 +35,62 @@ from ..interactions.contacts import (
     OVERCOMPRESSED,
     junction_force,
 )
-from ..interactions.piston import piston_force
+from ..interactions.piston import piston_force, wall_position, wall_speed
 from ..interactions.springs import spring_damper
+from ..model.lattice import NN_HALF, NN_OFFSETS, NNN_HALF, NNN_OFFSETS
 
 ERR_NONFINITE = 1
 ERR_OUTSIDE = 2
 
-#: Scalars of one run, as the kernels see them.
-StepParams = namedtuple(
-    "StepParams",
-    "dt m0 g x_w0 vw settle_time kw piston_on l0 kb eta_b reach f_critical irreversible "
-    "base_on grid_x grid_y grid_cell grid_nx grid_ny "
-    "x_lo x_hi y_lo y_hi z_lo z_hi",
-)
+# -- what the kernel is given, by concern (all built in engine/system.py) -------------------
+# Static during a run:
 
-#: The internal springs: the 18 neighbour offsets o0..o17 in the flat index (6 NN, then
-#: 12 NNN) and the NN / NNN stiffness, rest length and damping.  The offsets are separate
-#: scalar fields because a parallel loop body cannot receive a tuple.
-Springs = namedtuple("Springs", " ".join(f"o{o}" for o in range(18)) + " k1 k2 rest1 rest2 eta1 eta2")
+#: Time step, particle mass and effective gravity g′.
+Integrator = namedtuple("Integrator", "dt m0 g")
+#: The domain: a particle leaving it means the integration has blown up.
+Box = namedtuple("Box", "x_lo x_hi y_lo y_hi z_lo z_hi")
+#: The lattice's springs: the 18 neighbour offsets o0..o17 in the flat index (6 NN, then 12
+#: NNN, in the order of model/lattice.py), the NN / NNN stiffness, rest length and damping,
+#: and the per-particle neighbour bit masks.  The offsets are separate scalar fields
+#: because a parallel loop body cannot receive a tuple.
+Springs = namedtuple("Springs", " ".join(f"o{o}" for o in range(18))
+                     + " k1 k2 rest1 rest2 eta1 eta2 mask")
+#: The piston: the trailing-face particles it pushes (none: no piston), the wall's start
+#: position, speed and start time, and its stiffness.
+Piston = namedtuple("Piston", "face_index x_w0 vw start kw")
+#: The base (no particles: no base) and its static cell grid (cells of side ``cell`` from
+#: (x0, y0), ncx × ncy of them; ``cell_start[c]:cell_start[c+1]`` indexes ``cell_items``).
+Base = namedtuple("Base", "position x0 y0 cell ncx ncy cell_start cell_items")
+#: The junction law: rest length l0, stiffness kb, damping η_b, reach A·l0, critical
+#: force (inf: none), and whether a junction broken by it may never form again.
+JunctionLaw = namedtuple("JunctionLaw", "l0 kb eta_b reach f_critical irreversible")
+
+# The state (saved and restored whole, see System):
+
+#: The junction table: bottom particle i's junctions in slots ``base[i, :]`` (base indices,
+#: −1 free, the occupied ones first) and their per-junction state ``columns[i, slot, c]``
+#: (one column per name in JUNCTION_COLUMNS).  The kernel keeps, compacts and frees
+#: whole slots, so a new column moves with its junction without touching the kernel.
+JunctionTable = namedtuple("JunctionTable", "base columns")
+#: Per bottom particle: base particles it may never join again (irreversible breaks),
+#: their count, the last search for new junctions (x, y, z, ρ²), and at the last step
+#: the elastic junction force (3, nb), η_b × junction count, junction count, energy
+#: released by breaking junctions, error code; and the energy it dissipated since the
+#: last interval mark (engine/simulation.py).
+Contacts = namedtuple("Contacts", "broken n_broken search force damping count loss err "
+                                  "dissipation")
+#: Running integrals and the last step's values (ACC_* entries), and the error report
+#: (code, particle, step).
+Totals = namedtuple("Totals", "acc error")
+
+# Work arrays, rewritten every step (not state):
+
+#: Per particle: the piston's push (zero off the face), the damping power, and 1 where
+#: the particle left the domain or is not finite.
+Work = namedtuple("Work", "push power invalid")
+
+#: Names of the per-junction state columns (``JunctionTable.columns``); none yet.
+JUNCTION_COLUMNS: tuple[str, ...] = ()
 
 # Entries of ``acc``: running integrals and the last step's values.
 ACC_WORK = 0           # cumulative piston work (trapezoid in time)
@@ -90,7 +128,7 @@ def _add(s, t):
 
 
 @law
-def _lattice_force(px, py, pz, ux, uy, uz, a, m, sp):
+def _lattice_force(px, py, pz, ux, uy, uz, a, m, lat):
     """Sum of the 18 internal springs on the particle in slot ``a`` (neighbour mask ``m``).
 
     Returns (elastic x, y, z, damping x, y, z, dissipation rate Σ ½ η |Δv|²).  Written out
@@ -98,66 +136,66 @@ def _lattice_force(px, py, pz, ux, uy, uz, a, m, sp):
     """
     u = np.uint64(a)
     xi, yi, zi, vxi, vyi, vzi = px[u], py[u], pz[u], ux[u], uy[u], uz[u]
-    k1, k2, r1, r2, e1, e2 = sp.k1, sp.k2, sp.rest1, sp.rest2, sp.eta1, sp.eta2
-    s = _bond(px, py, pz, ux, uy, uz, a + sp.o0, m & 1, k1, r1, e1,
+    k1, k2, r1, r2, e1, e2 = lat.k1, lat.k2, lat.rest1, lat.rest2, lat.eta1, lat.eta2
+    s = _bond(px, py, pz, ux, uy, uz, a + lat.o0, m & 1, k1, r1, e1,
               xi, yi, zi, vxi, vyi, vzi)
-    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o1, (m >> 1) & 1, k1, r1, e1,
+    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o1, (m >> 1) & 1, k1, r1, e1,
                       xi, yi, zi, vxi, vyi, vzi))
-    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o2, (m >> 2) & 1, k1, r1, e1,
+    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o2, (m >> 2) & 1, k1, r1, e1,
                       xi, yi, zi, vxi, vyi, vzi))
-    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o3, (m >> 3) & 1, k1, r1, e1,
+    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o3, (m >> 3) & 1, k1, r1, e1,
                       xi, yi, zi, vxi, vyi, vzi))
-    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o4, (m >> 4) & 1, k1, r1, e1,
+    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o4, (m >> 4) & 1, k1, r1, e1,
                       xi, yi, zi, vxi, vyi, vzi))
-    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o5, (m >> 5) & 1, k1, r1, e1,
+    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o5, (m >> 5) & 1, k1, r1, e1,
                       xi, yi, zi, vxi, vyi, vzi))
-    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o6, (m >> 6) & 1, k2, r2, e2,
+    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o6, (m >> 6) & 1, k2, r2, e2,
                       xi, yi, zi, vxi, vyi, vzi))
-    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o7, (m >> 7) & 1, k2, r2, e2,
+    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o7, (m >> 7) & 1, k2, r2, e2,
                       xi, yi, zi, vxi, vyi, vzi))
-    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o8, (m >> 8) & 1, k2, r2, e2,
+    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o8, (m >> 8) & 1, k2, r2, e2,
                       xi, yi, zi, vxi, vyi, vzi))
-    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o9, (m >> 9) & 1, k2, r2, e2,
+    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o9, (m >> 9) & 1, k2, r2, e2,
                       xi, yi, zi, vxi, vyi, vzi))
-    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o10, (m >> 10) & 1, k2, r2, e2,
+    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o10, (m >> 10) & 1, k2, r2, e2,
                       xi, yi, zi, vxi, vyi, vzi))
-    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o11, (m >> 11) & 1, k2, r2, e2,
+    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o11, (m >> 11) & 1, k2, r2, e2,
                       xi, yi, zi, vxi, vyi, vzi))
-    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o12, (m >> 12) & 1, k2, r2, e2,
+    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o12, (m >> 12) & 1, k2, r2, e2,
                       xi, yi, zi, vxi, vyi, vzi))
-    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o13, (m >> 13) & 1, k2, r2, e2,
+    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o13, (m >> 13) & 1, k2, r2, e2,
                       xi, yi, zi, vxi, vyi, vzi))
-    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o14, (m >> 14) & 1, k2, r2, e2,
+    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o14, (m >> 14) & 1, k2, r2, e2,
                       xi, yi, zi, vxi, vyi, vzi))
-    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o15, (m >> 15) & 1, k2, r2, e2,
+    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o15, (m >> 15) & 1, k2, r2, e2,
                       xi, yi, zi, vxi, vyi, vzi))
-    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o16, (m >> 16) & 1, k2, r2, e2,
+    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o16, (m >> 16) & 1, k2, r2, e2,
                       xi, yi, zi, vxi, vyi, vzi))
-    return _add(s, _bond(px, py, pz, ux, uy, uz, a + sp.o17, (m >> 17) & 1, k2, r2, e2,
+    return _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o17, (m >> 17) & 1, k2, r2, e2,
                       xi, yi, zi, vxi, vyi, vzi))
 
 
 @law
 def _kick_drift(px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, a, fx, fy, fz, gx, gy, gz,
-                face, xw, prm):
-    """Add piston and gravity, advance slot ``a`` from buffer (p, u) into buffer (q, w).
+                push, integ, box):
+    """Add the piston's push and gravity, advance slot ``a`` from buffer (p, u) into (q, w).
 
-    Returns its damping power −F_damp · v(t_s), or NaN if it left the domain or is not
-    finite (NaN fails every comparison, so one test catches both).  One-dimensional
-    views and no branches: the loop over particles around it vectorises.
+    Returns its damping power −F_damp · v(t_s), and whether it left the domain or is not
+    finite (NaN fails every comparison, so one test catches both).  One-dimensional views
+    and no branches: the loop over particles around it vectorises.
     """
     a = np.uint64(a)
     xi, yi, zi = px[a], py[a], pz[a]
     vxi, vyi, vzi = ux[a], uy[a], uz[a]
-    fx += face * piston_force(xi, xw, prm.kw)
-    fz -= prm.m0 * prm.g
-    c = prm.dt / prm.m0
+    fx += push
+    fz -= integ.m0 * integ.g
+    c = integ.dt / integ.m0
     vx = vxi + (fx + gx) * c
     vy = vyi + (fy + gy) * c
     vz = vzi + (fz + gz) * c
-    x = xi + vx * prm.dt
-    y = yi + vy * prm.dt
-    z = zi + vz * prm.dt
+    x = xi + vx * integ.dt
+    y = yi + vy * integ.dt
+    z = zi + vz * integ.dt
     wx[a] = vx
     wy[a] = vy
     wz[a] = vz
@@ -165,24 +203,26 @@ def _kick_drift(px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, a, fx, fy, fz, g
     qy[a] = y
     qz[a] = z
     power = -0.5 * (gx * (vxi + vx) + gy * (vyi + vy) + gz * (vzi + vz))
-    inside = ((x >= prm.x_lo) & (x <= prm.x_hi) & (y >= prm.y_lo) & (y <= prm.y_hi)
-              & (z >= prm.z_lo) & (z <= prm.z_hi) & (abs(vx) + abs(vy) + abs(vz) < np.inf))
-    return power if inside else np.nan
+    inside = ((x >= box.x_lo) & (x <= box.x_hi) & (y >= box.y_lo) & (y <= box.y_hi)
+              & (z >= box.z_lo) & (z <= box.z_hi) & (abs(vx) + abs(vy) + abs(vz) < np.inf))
+    return power, not inside
 
 
 @law
-def _junctions(x, y, z, prm, base, cell_start, cell_items, jl, broken, nb_broken, last):
+def _junctions(x, y, z, base, l0, kb, reach, f_critical, irreversible, jl, cols, broken,
+               nb_broken, last):
     """Update the junctions of one bottom particle and return their elastic force.
 
-    ``jl`` holds its junctions' base indices (−1 = free); ``broken`` the base particles
+    ``jl`` holds its junctions' base indices (−1 = free), ``cols`` their per-junction
+    state (a row per slot, moved with it; zero when formed); ``broken`` the base particles
     it may never join again.  ``last`` = (x, y, z, ρ²) of the last search for new
     junctions: every base particle it could join was then farther than l0 + ρ, so
     while it stays within ρ of that point and no junction breaks, no junction can form
     and the search is skipped (the result is the same as searching every step).
     Returns (fx, fy, fz, count, break_loss, n_broken, error).
     """
-    l0 = prm.l0
-    kb = prm.kb
+    position = base.position
+    ncol = cols.shape[1]
     fx = 0.0
     fy = 0.0
     fz = 0.0
@@ -196,14 +236,15 @@ def _junctions(x, y, z, prm, base, cell_start, cell_items, jl, broken, nb_broken
         if j < 0:
             break
         had += 1
-        ax, ay, az, r = junction_force(base[j, 0] - x, base[j, 1] - y, base[j, 2] - z, kb, l0)
+        ax, ay, az, r = junction_force(position[j, 0] - x, position[j, 1] - y,
+                                       position[j, 2] - z, kb, l0)
         tension = kb * (r - l0)
-        if r > prm.reach or tension > prm.f_critical:
-            if prm.reach > l0:
+        if r > reach or tension > f_critical:
+            if reach > l0:
                 # an adhesive junction releases its stretch energy; a compression-only
                 # one leaves at r = l0, where its potential is already zero
                 loss += 0.5 * kb * (r - l0) * (r - l0)
-            if prm.irreversible and tension > prm.f_critical:
+            if irreversible and tension > f_critical:
                 if nb_broken < broken.shape[0]:
                     broken[nb_broken] = j
                     nb_broken += 1
@@ -211,6 +252,8 @@ def _junctions(x, y, z, prm, base, cell_start, cell_items, jl, broken, nb_broken
                     err = ERR_BROKEN_TABLE_FULL
             continue
         jl[n] = j
+        for k in range(ncol):
+            cols[n, k] = cols[q, k]
         n += 1
         fx += ax
         fy += ay
@@ -226,26 +269,26 @@ def _junctions(x, y, z, prm, base, cell_start, cell_items, jl, broken, nb_broken
     if n_kept == had and mx * mx + my * my + mz * mz < last[3]:
         return fx, fy, fz, n, loss, nb_broken, err
     # new junctions: base particles closer than l0, searched in the 3 x 3 cells around
-    cx = int(np.floor((x - prm.grid_x) / prm.grid_cell))
-    cy = int(np.floor((y - prm.grid_y) / prm.grid_cell))
+    cx = int(np.floor((x - base.x0) / base.cell))
+    cy = int(np.floor((y - base.y0) / base.cell))
     # a base particle outside the 3 x 3 cells is at least l0 + (distance to the edge of
     # the particle's own cell) away (cells have side l0)
-    ex = x - (prm.grid_x + cx * prm.grid_cell)
-    ey = y - (prm.grid_y + cy * prm.grid_cell)
-    clear = min(min(ex, prm.grid_cell - ex), min(ey, prm.grid_cell - ey))
-    if cx < 0 or cy < 0 or cx >= prm.grid_nx or cy >= prm.grid_ny:
+    ex = x - (base.x0 + cx * base.cell)
+    ey = y - (base.y0 + cy * base.cell)
+    clear = min(min(ex, base.cell - ex), min(ey, base.cell - ey))
+    if cx < 0 or cy < 0 or cx >= base.ncx or cy >= base.ncy:
         clear = 0.0
     # nearest base particle at or beyond l0 (joined ones included: that only makes ρ
     # smaller, and saves a table lookup per candidate)
     d2_far = np.inf
-    for ky in range(max(cy - 1, 0), min(cy + 2, prm.grid_ny)):
-        for kx in range(max(cx - 1, 0), min(cx + 2, prm.grid_nx)):
-            c = kx + prm.grid_nx * ky
-            for t in range(cell_start[c], cell_start[c + 1]):
-                j = cell_items[t]
-                dx = base[j, 0] - x
-                dy = base[j, 1] - y
-                dz = base[j, 2] - z
+    for ky in range(max(cy - 1, 0), min(cy + 2, base.ncy)):
+        for kx in range(max(cx - 1, 0), min(cx + 2, base.ncx)):
+            c = kx + base.ncx * ky
+            for t in range(base.cell_start[c], base.cell_start[c + 1]):
+                j = base.cell_items[t]
+                dx = position[j, 0] - x
+                dy = position[j, 1] - y
+                dz = position[j, 2] - z
                 d2 = dx * dx + dy * dy + dz * dz
                 if d2 >= l0 * l0:
                     d2_far = min(d2_far, d2)
@@ -261,6 +304,8 @@ def _junctions(x, y, z, prm, base, cell_start, cell_items, jl, broken, nb_broken
                     err = ERR_JUNCTION_TABLE_FULL
                     continue
                 jl[n] = j
+                for k in range(ncol):
+                    cols[n, k] = 0.0
                 n += 1
                 ax, ay, az, r = junction_force(dx, dy, dz, kb, l0)
                 fx += ax
@@ -298,20 +343,37 @@ def _ordered_sum(x, start, stop):
     return (s0 + s1) + (s2 + s3)
 
 
+@law
+def _any(flags, n):
+    """Whether any of the first ``n`` flags is set (a sum: no branch, it vectorises)."""
+    total = 0
+    for i in range(n):
+        total += flags[i]
+    return total != 0
+
+
 @parallel_kernel
-def advance(pos, vel, step0, nsteps, prm, sp, mask, face, face_index, base, cell_start,
-            cell_items, junctions, broken, n_broken, junction_search, contact_force,
-            contact_damping, contact_count, break_loss, contact_err, dissipation, power, acc,
-            error):
+def advance(pos, vel, step0, nsteps, integ, box, springs, piston, base, law, table, contacts,
+            totals, work):
     """Advance ``nsteps`` steps from step ``step0``; returns the number of steps done.
 
-    Stops after the first step whose checks failed; ``error`` then holds
+    Stops after the first step whose checks failed; ``totals.error`` then holds
     (code, particle index, step at which the bad state was reached).
     """
+    mask = springs.mask
+    face_index = piston.face_index
+    junctions, columns = table.base, table.columns
+    broken, n_broken, search = contacts.broken, contacts.n_broken, contacts.search
+    contact_force, contact_damping = contacts.force, contacts.damping
+    contact_count, break_loss, contact_err = contacts.count, contacts.loss, contacts.err
+    dissipation = contacts.dissipation
+    push, power, invalid = work.push, work.power, work.invalid
+    acc, error = totals.acc, totals.error
     n = mask.shape[0]
     nb = contact_count.shape[0]
     pad = (pos.shape[2] - n) // 2
-    dt = prm.dt
+    dt = integ.dt
+    base_on = base.position.shape[0] > 0
     for s in range(nsteps):
         step = step0 + s
         cur = step % 2
@@ -320,51 +382,57 @@ def advance(pos, vel, step0, nsteps, prm, sp, mask, face, face_index, base, cell
         qx, qy, qz = pos[1 - cur, 0], pos[1 - cur, 1], pos[1 - cur, 2]
         wx, wy, wz = vel[1 - cur, 0], vel[1 - cur, 1], vel[1 - cur, 2]
         t = step * dt
-        xw = prm.x_w0 + prm.vw * max(t - prm.settle_time, 0.0)
-        # 1. junctions of the bottom layer, from x(t_s)
-        if prm.base_on:
+        # 1. the piston's push on the trailing face, from x(t_s), and its sum in index order
+        xw = wall_position(t, piston.x_w0, piston.vw, piston.start)
+        fx_piston = 0.0
+        for q in range(face_index.shape[0]):
+            i = face_index[q]
+            f = piston_force(px[pad + i], xw, piston.kw)
+            push[i] = f
+            fx_piston += f
+        # 2. junctions of the bottom layer, from x(t_s)
+        if base_on:
             for i in prange(nb):
                 a = pad + i
                 fx, fy, fz, cnt, loss, nbr, err = _junctions(
-                    px[a], py[a], pz[a], prm, base, cell_start, cell_items, junctions[i],
-                    broken[i], n_broken[i], junction_search[i])
+                    px[a], py[a], pz[a], base, law.l0, law.kb, law.reach, law.f_critical,
+                    law.irreversible, junctions[i], columns[i], broken[i], n_broken[i],
+                    search[i])
                 n_broken[i] = nbr
                 contact_force[0, i] = fx
                 contact_force[1, i] = fy
                 contact_force[2, i] = fz
-                contact_damping[i] = prm.eta_b * cnt
+                contact_damping[i] = law.eta_b * cnt
                 contact_count[i] = cnt
                 break_loss[i] = loss
                 contact_err[i] = err
-        # 2. the bottom layer: springs, junctions, and its dissipation field
+        # 3. the bottom layer: springs, junctions, and its dissipation
         #    (unsigned indices throughout: see _bond)
         for i in prange(nb):
             a = pad + i
             u = np.uint64(i)
-            f = _lattice_force(px, py, pz, ux, uy, uz, a, mask[u], sp)
+            f = _lattice_force(px, py, pz, ux, uy, uz, a, mask[u], springs)
             ua = np.uint64(a)
             vxi, vyi, vzi = ux[ua], uy[ua], uz[ua]
             eta_b = contact_damping[u]
             dissipation[u] += (f[6] + eta_b * (vxi * vxi + vyi * vyi + vzi * vzi)) * dt
-            power[u] = _kick_drift(
+            power[u], invalid[u] = _kick_drift(
                 px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, a,
                 f[0] + contact_force[0, u], f[1] + contact_force[1, u],
                 f[2] + contact_force[2, u], f[3] - eta_b * vxi, f[4] - eta_b * vyi,
-                f[5] - eta_b * vzi, face[u], xw, prm)
-        # 3. every other layer
+                f[5] - eta_b * vzi, push[u], integ, box)
+        # 4. every other layer
         for i in prange(nb, n):
             a = pad + i
             u = np.uint64(i)
-            f = _lattice_force(px, py, pz, ux, uy, uz, a, mask[u], sp)
-            power[u] = _kick_drift(px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, a,
-                                   f[0], f[1], f[2], f[3], f[4], f[5], face[u], xw, prm)
-        # 4. sums in index order, and the checks
-        fx_piston = 0.0
-        for q in range(face_index.shape[0]):
-            fx_piston += piston_force(px[pad + face_index[q]], xw, prm.kw)
+            f = _lattice_force(px, py, pz, ux, uy, uz, a, mask[u], springs)
+            power[u], invalid[u] = _kick_drift(
+                px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, a,
+                f[0], f[1], f[2], f[3], f[4], f[5], push[u], integ, box)
+        # 5. sums in index order, and the checks
         damping_power = _ordered_sum(power, 0, n)
-        loss = _ordered_sum(break_loss, 0, nb) if prm.base_on else 0.0
-        piston_power = fx_piston * (prm.vw if t >= prm.settle_time else 0.0)
+        loss = _ordered_sum(break_loss, 0, nb) if base_on else 0.0
+        piston_power = fx_piston * wall_speed(t, piston.vw, piston.start)
         if step > 0:
             acc[ACC_WORK] += 0.5 * (acc[ACC_PISTON_POWER] + piston_power) * dt
             acc[ACC_DISSIPATED] += 0.5 * (acc[ACC_DAMPING_POWER] + damping_power) * dt
@@ -372,9 +440,9 @@ def advance(pos, vel, step0, nsteps, prm, sp, mask, face, face_index, base, cell
         acc[ACC_PISTON_POWER] = piston_power
         acc[ACC_DAMPING_POWER] = damping_power
         acc[ACC_PISTON_FX] = fx_piston
-        if not np.isfinite(damping_power):
+        if _any(invalid, n):
             for i in range(n):
-                if not np.isfinite(power[i]):
+                if invalid[i]:
                     a = pad + i
                     finite = True
                     for c in range(3):
@@ -384,7 +452,7 @@ def advance(pos, vel, step0, nsteps, prm, sp, mask, face, face_index, base, cell
                     error[1] = i
                     error[2] = step + 1
                     return s + 1
-        if prm.base_on:
+        if base_on:
             for i in range(nb):
                 if contact_err[i] != 0:
                     error[0] = contact_err[i]
@@ -394,26 +462,31 @@ def advance(pos, vel, step0, nsteps, prm, sp, mask, face, face_index, base, cell
     return nsteps
 
 
-#: Bits of the forward half of the neighbours (each spring once): NN +x, +y, +z, then the
-#: NNN (1,1,0), (1,−1,0), (1,0,1), (1,0,−1), (0,1,1), (0,1,−1), in the mask's numbering.
-_HALF_BITS = (0, 2, 4, 6, 7, 10, 11, 14, 15)
+#: Bits of the forward half of the neighbours (each spring once), in the mask's numbering:
+#: the NN then the NNN halves of model/lattice.py.
+HALF_BITS = tuple((NN_OFFSETS + NNN_OFFSETS).index(o) for o in NN_HALF + NNN_HALF)
+_N_NN_HALF = len(NN_HALF)
 
 
 @kernel
-def lattice_energy(px, py, pz, mask, sp, pad):
+def lattice_energy(px, py, pz, springs, pad):
     """Elastic energy ½ k (|d| − eq)² of every internal spring (each counted once)."""
-    offsets = (sp.o0, sp.o2, sp.o4, sp.o6, sp.o7, sp.o10, sp.o11, sp.o14, sp.o15)
+    lat = springs
+    offsets = (lat.o0, lat.o1, lat.o2, lat.o3, lat.o4, lat.o5, lat.o6, lat.o7, lat.o8, lat.o9,
+               lat.o10, lat.o11, lat.o12, lat.o13, lat.o14, lat.o15, lat.o16, lat.o17)
+    mask = lat.mask
     total = 0.0
     for i in range(mask.shape[0]):
         a = pad + i
         m = mask[i]
-        for h in range(9):
-            if (m >> _HALF_BITS[h]) & 1:
-                b = a + offsets[h]
+        for h in range(len(HALF_BITS)):
+            bit = HALF_BITS[h]
+            if (m >> bit) & 1:
+                b = a + offsets[bit]
                 dx = px[b] - px[a]
                 dy = py[b] - py[a]
                 dz = pz[b] - pz[a]
                 r = np.sqrt(dx * dx + dy * dy + dz * dz)
-                k, rest = (sp.k1, sp.rest1) if h < 3 else (sp.k2, sp.rest2)
+                k, rest = (lat.k1, lat.rest1) if h < _N_NN_HALF else (lat.k2, lat.rest2)
                 total += 0.5 * k * (r - rest) * (r - rest)
     return total

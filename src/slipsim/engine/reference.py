@@ -1,21 +1,24 @@
 """Plain NumPy twin of the compiled force evaluation, for tests and for checking by hand.
 
-Slow (all-pairs contacts, bond lists): for small systems only.  Geometric
-friction (adhesion A = 1), where a junction exists exactly when |d| < l0.
+Slow (all-pairs contacts, bond lists): for small systems only.  The junction rules
+(forming within l0, adhesion up to A·l0, critical force, irreversible breaking) are
+applied to the system's junction table as it stands before the step.
 """
 from __future__ import annotations
 
 import numpy as np
 
 from ..interactions import contacts, springs
+from ..interactions.piston import wall_position
 from ..model.lattice import SQRT2, bond_list
 
 
 def reference_forces(system, derived, pos: np.ndarray, vel: np.ndarray, t: float) -> dict:
-    """Forces at positions ``pos`` and (damping) velocities ``vel``, both (n, 3), at time t.
+    """Forces of one step at positions ``pos`` and (damping) velocities ``vel``, (n, 3), time t.
 
     Returns ``total`` (n, 3), bottom-layer ``contact_force`` (nb, 3) including its damping,
-    ``contact_count`` (nb,) and the bottom-layer ``dissipation_rate`` (nb,) of MODEL.md §5.
+    ``contact_count`` (nb,), the bottom-layer ``dissipation_rate`` (nb,) (docs/model.md),
+    ``break_loss`` (nb,), and the pairs ``joined`` and ``broken`` (nb, n_base) after the step.
     """
     nx, ny, nz = system.shape
     nb = nx * ny
@@ -27,19 +30,20 @@ def reference_forces(system, derived, pos: np.ndarray, vel: np.ndarray, t: float
     elastic, damping, rate = springs.forces_reference(pos, vel, i, j, k, rest, eta)
     total = elastic + damping
     total[:, 2] -= d.m0 * d.g
-    p = system.params
-    if p.piston_on:
-        xw = p.x_w0 + p.vw * max(t - p.settle_time, 0.0)
-        face = system.face_index
-        total[face, 0] += d.kw * np.maximum(xw - pos[face, 0], 0.0)
-    count = np.zeros(nb, dtype=np.int64)
-    contact = np.zeros((nb, 3))
-    if p.base_on:
-        c_el, c_damp, count, c_rate = contacts.forces_reference(
-            pos[:nb], vel[:nb], system.base, d.kb, d.l0, d.eta_contact)
-        contact = c_el + c_damp
-        total[:nb] += contact
-        rate = rate.copy()
-        rate[:nb] += c_rate
-    return {"total": total, "contact_force": contact, "contact_count": count,
-            "dissipation_rate": rate[:nb]}
+    p = system.piston
+    xw = wall_position(t, p.x_w0, p.vw, p.start)
+    face = p.face_index
+    total[face, 0] += d.kw * np.maximum(xw - pos[face, 0], 0.0)
+    base, law = system.base.position, system.law
+    m = len(base)
+    c = contacts.forces_reference(
+        pos[:nb], vel[:nb], base, d.kb, d.l0, d.eta_contact, reach=law.reach,
+        f_critical=law.f_critical, joined=contacts.pairs(system.table.base, m),
+        broken=contacts.pairs(system.contacts.broken, m), irreversible=law.irreversible)
+    contact = c["elastic"] + c["damping"]
+    total[:nb] += contact
+    rate = rate.copy()
+    rate[:nb] += c["dissipation_rate"]
+    return {"total": total, "contact_force": contact, "contact_count": c["count"],
+            "dissipation_rate": rate[:nb], "break_loss": c["loss"], "joined": c["joined"],
+            "broken": c["broken"]}

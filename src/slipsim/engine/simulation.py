@@ -5,7 +5,7 @@ Loop order (``Simulation.run``):
 1. ask every reporter for the next step it wants (the final step is always wanted);
 2. advance the compiled kernel to one step past it, in chunks short enough for
    progress lines and Ctrl-C (the kernel runs many steps per call);
-3. build one :class:`Frame` of that step — both leapfrog buffers together hold
+3. build one :class:`SystemFrame` of that step — both leapfrog buffers together hold
    x(t) and v(t) — and hand it to every reporter that asked for it;
 4. repeat until the final step has been reported.
 
@@ -19,13 +19,13 @@ import signal
 import threading
 import time as _time
 from functools import cached_property
-from typing import Callable, Iterable
+from typing import Callable, Iterable, NamedTuple
 
 import numpy as np
 
 from .._jit import available_threads, set_threads
 from ..errors import ConfigError, SimulationBlowUp
-from ..interactions import gravity, piston
+from ..interactions import contacts, gravity, piston
 from ..interactions.contacts import (
     ERR_BROKEN_TABLE_FULL,
     ERR_JUNCTION_TABLE_FULL,
@@ -42,12 +42,22 @@ from .kernels import (
     advance,
     lattice_energy,
 )
+from ..io.reporters import MarksIntervals
 from .system import build_system
 
 #: Below this many slider particles one thread is faster than starting a parallel region per step.
 SERIAL_BELOW = 2000
 #: Wall time one compiled call aims at, so that progress and Ctrl-C stay responsive.
 CHUNK_SECONDS = 0.25
+
+
+class _Mark(NamedTuple):
+    """The last interval mark: its step, the bottom layer's positions then (3, ny, nx),
+    and the energy each bottom particle had dissipated by then."""
+
+    step: int
+    bottom: np.ndarray
+    dissipated: np.ndarray
 
 
 @contextlib.contextmanager
@@ -64,8 +74,8 @@ def _interrupt_between_chunks():
         signal.signal(signal.SIGINT, previous)
 
 
-class Frame:
-    """The observed system at ``step`` (see :class:`slipsim.io.reporters.Frame`).
+class SystemFrame:
+    """The observed system at ``step`` (implements :class:`slipsim.io.reporters.Frame`).
 
     Valid only while reporters are being called: the next advance overwrites the
     buffers it reads.  Every array it returns is a fresh copy.
@@ -84,7 +94,8 @@ class Frame:
         # the kick of step t applied the total force: F(t) = m0 (v(t + dt/2) − v(t − dt/2)) / dt
         self._force = (ahead - half) * (sim.derived.m0 / sim.derived.dt)
         # the junction damping was applied with v(t − dt/2): report the force as applied
-        self._contact = s.contact_force - s.contact_damping * half[:, 0].reshape(3, -1)
+        c = s.contacts
+        self._contact = c.force - c.damping * half[:, 0].reshape(3, -1)
 
     def positions(self) -> np.ndarray:
         return self._pos.reshape(3, -1).T.copy()
@@ -97,16 +108,17 @@ class Frame:
 
     def contacts(self) -> np.ndarray:
         counts = np.zeros(self._sim.derived.n_slider)
-        counts[:self._sim.system.contact_count.size] = self._sim.system.contact_count
+        count = self._sim.system.contacts.count
+        counts[:count.size] = count
         return counts
 
     @cached_property
     def _series(self) -> dict:
         sim, s, d = self._sim, self._sim.system, self._sim.derived
         pos, vel = self._pos, self._vel
-        xw = float(piston.wall_position(self.time, s.params.x_w0, s.params.vw,
-                                        s.params.settle_time))
-        piston_force = np.array([s.acc[ACC_PISTON_FX], 0.0, 0.0])
+        p, acc = s.piston, s.totals.acc
+        xw = piston.wall_position(self.time, p.x_w0, p.vw, p.start)
+        piston_force = np.array([acc[ACC_PISTON_FX], 0.0, 0.0])
         base_force = self._contact.sum(axis=1)
         total = piston_force + base_force + np.array([0.0, 0.0, -d.mass_total * d.g])
         face_x = pos[0, :, :, 0]
@@ -118,15 +130,15 @@ class Frame:
             "com_position": pos.reshape(3, -1).mean(axis=1),
             "com_velocity": vel.reshape(3, -1).mean(axis=1),
             "com_acceleration": total / d.mass_total,
-            "contacts": float(s.contact_count.sum()),
+            "contacts": float(s.contacts.count.sum()),
             "energy_kinetic": 0.5 * d.m0 * float((vel * vel).sum()),
             "energy_springs": lattice_energy(s.pos[self._buffer, 0], s.pos[self._buffer, 1],
-                                             s.pos[self._buffer, 2], s.mask, s.springs, s.pad),
+                                             s.pos[self._buffer, 2], s.springs, s.pad),
             "energy_contacts": sim.junction_energy(pos[:, 0]),
-            "energy_piston": piston.energy(face_x, xw, d.kw) if s.params.piston_on else 0.0,
+            "energy_piston": piston.energy(face_x, xw, d.kw) if p.face_index.size else 0.0,
             "energy_gravity": gravity.energy(pos[2], d.m0, d.g),
-            "work_piston": float(s.acc[ACC_WORK]),
-            "energy_dissipated": float(s.acc[ACC_DISSIPATED]),
+            "work_piston": float(acc[ACC_WORK]),
+            "energy_dissipated": float(acc[ACC_DISSIPATED]),
         }
 
     def series(self) -> dict:
@@ -145,14 +157,26 @@ class Frame:
             "shear_force": force[0].reshape(ny, nx),
             "normal_force": force[2].reshape(ny, nx),
             "height": bottom[2].copy(),
-            "contacts": s.contact_count.reshape(ny, nx).astype(np.float64),
-            "dissipation": s.dissipation.reshape(ny, nx).copy(),
-            "displacement": np.moveaxis(bottom - sim._last_field_bottom, 0, -1),
+            "contacts": s.contacts.count.reshape(ny, nx).astype(np.float64),
+            # the interval quantities: since the last mark (Simulation.run)
+            "dissipation": s.contacts.dissipation.reshape(ny, nx).copy(),
+            "displacement": np.moveaxis(bottom - sim._mark.bottom, 0, -1),
         }
         return fields
 
     def fields(self) -> dict:
         return dict(self._fields)
+
+    @property
+    def since(self) -> int:
+        return self._sim._mark.step
+
+    def cumulative(self) -> dict:
+        sim, s = self._sim, self._sim.system
+        nx, ny, _ = s.shape
+        initial = sim._initial_bottom
+        return {"dissipation": (sim._mark.dissipated + s.contacts.dissipation).reshape(ny, nx),
+                "displacement": np.moveaxis(self._pos[:, 0] - initial, 0, -1)}
 
 
 class Simulation:
@@ -176,7 +200,8 @@ class Simulation:
         self.threads = self._choose_threads(config.integrator.threads)
         self.step = 0             # the buffers hold x(t_step), v(t_step − dt/2)
         self._next_observed = 0   # the first step not yet reported
-        self._last_field_bottom = self.system.lattice(self.system.pos, 0)[:, 0].copy()
+        self._initial_bottom = self.system.lattice(self.system.pos, 0)[:, 0].copy()
+        self._mark = _Mark(0, self._initial_bottom, np.zeros(self.system.contacts.count.size))
         self._init_half_step_velocity()
 
     # -- set-up ------------------------------------------------------------------------
@@ -209,7 +234,7 @@ class Simulation:
         """Advance ``n`` steps (raises SimulationBlowUp if the state becomes unphysical)."""
         done = self._advance_kernel(self.step, n)
         self.step += done
-        if self.system.error[0] != 0:
+        if self.system.totals.error[0] != 0:
             raise SimulationBlowUp(self._blowup_message())
 
     def run(self, steps: int | None = None, reporters: Iterable = (),
@@ -254,12 +279,14 @@ class Simulation:
                              particle_steps_per_s=particles * done / wall if wall > 0 else 0.0,
                              eta_s=(final - self.step) / (done / wall) if done and wall > 0
                              else float("nan"))
-            frame = Frame(self, target)
+            frame = SystemFrame(self, target)
             is_final = target == final
             for r in reporters:
                 if is_final or r.next_step(target) == target:
                     r.report(frame, final=is_final)
-            self._end_field_interval(target, is_final)
+            if any(isinstance(r, MarksIntervals) and r.marks_interval(target)
+                   for r in reporters):
+                self._mark_interval(target)
             self._next_observed = target + 1
             if is_final:
                 return
@@ -267,7 +294,8 @@ class Simulation:
     def save_state(self) -> dict:
         """A copy of the whole dynamical state (in memory), for :meth:`restore_state`."""
         return {"step": self.step, "next_observed": self._next_observed,
-                "last_field_bottom": self._last_field_bottom.copy(),
+                "mark": self._mark._replace(bottom=self._mark.bottom.copy(),
+                                            dissipated=self._mark.dissipated.copy()),
                 "system": self.system.copy_state()}
 
     def restore_state(self, saved: dict) -> None:
@@ -275,18 +303,20 @@ class Simulation:
         self.system.restore_state(saved["system"])
         self.step = saved["step"]
         self._next_observed = saved["next_observed"]
-        self._last_field_bottom = saved["last_field_bottom"].copy()
+        m = saved["mark"]
+        self._mark = m._replace(bottom=m.bottom.copy(), dissipated=m.dissipated.copy())
 
-    def _end_field_interval(self, step: int, final: bool) -> None:
-        """Fields' "since the previous frame" counts from the field schedule's frames.
+    def _mark_interval(self, step: int) -> None:
+        """Start a new interval after the frame of ``step``: its quantities count from here.
 
-        Tied to ``output.field_every`` rather than to who reads the fields, so that an
-        extra reporter never changes what the writer records.
+        The dissipation accumulates in place (the kernel's own float64 sum, so that an
+        interval's value does not depend on how long the run had been going).
         """
-        every = self.config.output.field_every
-        if final or (every > 0 and step % every == 0):
-            self.system.dissipation[...] = 0.0
-            self._last_field_bottom = self.system.lattice(self.system.pos, step % 2)[:, 0].copy()
+        s = self.system
+        open_ = s.contacts.dissipation
+        self._mark = _Mark(step, s.lattice(s.pos, step % 2)[:, 0].copy(),
+                           self._mark.dissipated + open_)
+        open_[...] = 0.0
 
     def observe_last(self, reporters: Iterable) -> int | None:
         """Report the last complete state as the final frame (after Ctrl-C); returns its step."""
@@ -294,7 +324,7 @@ class Simulation:
         if last < 0:
             return None
         # writers skip a step a schedule has already recorded, so this completes the others
-        frame = Frame(self, last)
+        frame = SystemFrame(self, last)
         for r in reporters:
             r.report(frame, final=True)
         self._next_observed = last + 1
@@ -304,22 +334,16 @@ class Simulation:
     def junction_energy(self, bottom: np.ndarray) -> float:
         """½ kb (|d| − l0)² over the junctions; ``bottom`` is (3, ny, nx)."""
         s, d = self.system, self.derived
-        jl = s.junctions
-        mask = jl >= 0
-        if not mask.any():
-            return 0.0
-        i, _ = np.nonzero(mask)
-        dvec = s.base[jl[mask]] - bottom.reshape(3, -1)[:, i].T
-        r = np.sqrt((dvec * dvec).sum(axis=1))
-        return 0.5 * d.kb * float(((r - d.l0) ** 2).sum())
+        return contacts.junction_energy(bottom.reshape(3, -1), s.base.position, s.table.base,
+                                        d.kb, d.l0)
 
     def _blowup_message(self) -> str:
-        code, index, step = (int(v) for v in self.system.error)
+        code, index, step = (int(v) for v in self.system.totals.error)
         nx, ny, _ = self.system.shape
         ix, iy, iz = index % nx, (index // nx) % ny, index // (nx * ny)
         where = f"particle {index} (ix={ix}, iy={iy}, iz={iz})"
         when = f"at step {step} (t = {step * self.derived.dt:.6g} s)"
-        p = self.system.params
+        p = self.system.box
         pos = self.system.lattice(self.system.pos, step % 2).reshape(3, -1)[:, index]
         if code == ERR_NONFINITE:
             what = "position or velocity is not finite"

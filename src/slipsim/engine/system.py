@@ -1,6 +1,6 @@
 """Build the arrays the kernels work on from a configuration (geometry, base, state).
 
-Placement (MODEL.md §1, thesis §5.2): the bottom layer rests at height l0 (plus
+Placement (thesis §5.2, docs/model.md): the bottom layer rests at height l0 (plus
 an optional drop height) above the base plane, the trailing face at x = l0, the
 slider inset 2·l0 from the base's y = 0 edge.
 """
@@ -20,7 +20,20 @@ from ..model.lattice import (
     slider_positions,
     trailing_face,
 )
-from .kernels import N_ACC, Springs, StepParams
+from .kernels import (
+    JUNCTION_COLUMNS,
+    N_ACC,
+    Base,
+    Box,
+    Contacts,
+    Integrator,
+    JunctionLaw,
+    JunctionTable,
+    Piston,
+    Springs,
+    Totals,
+    Work,
+)
 
 #: Capacity of the table of junctions a broken irreversibly (per bottom particle).
 BROKEN_CAPACITY = 64
@@ -31,68 +44,90 @@ def junction_capacity(adhesion: float) -> int:
     return int(math.pi * (adhesion + 1.0) ** 2) + 8
 
 
+def junction_table(nb: int, capacity: int, columns: int = len(JUNCTION_COLUMNS)) -> JunctionTable:
+    """An empty junction table: ``capacity`` free slots per bottom particle."""
+    return JunctionTable(base=np.full((nb, capacity), -1, dtype=np.int64),
+                         columns=np.zeros((nb, capacity, columns)))
+
+
+def base_with_grid(position: np.ndarray, l0: float) -> Base:
+    """The base at ``position`` (m, 3) and its cell grid."""
+    # new junctions form within l0, so cells of side l0 and their 3 x 3 neighbourhood suffice
+    grid = CellGrid(position, l0)
+    return Base(position=position, x0=float(grid.origin[0]), y0=float(grid.origin[1]),
+                cell=grid.cell, ncx=int(grid.ncx), ncy=int(grid.ncy), cell_start=grid.start,
+                cell_items=grid.items)
+
+
 @dataclass
 class System:
     """Everything a run needs besides the configuration: geometry, base, state arrays.
 
     Per-particle arrays follow the particle index ``i = ix + nx*iy + nx*ny*iz``; the
-    bottom-layer arrays are the first ``nx*ny`` of them (``ix + nx*iy``).
+    bottom-layer arrays are the first ``nx*ny`` of them (``ix + nx*iy``).  The kernel's
+    inputs are grouped by concern (engine/kernels.py); the state is ``pos``, ``vel`` and
+    every array of :data:`STATE_GROUPS`, the work arrays are rewritten every step.
     """
 
     shape: tuple[int, int, int]          # (nx, ny, nz)
     pad: int                             # unused slots before and after the particles
     initial_positions: np.ndarray        # (n, 3)
-    base: np.ndarray                     # (n_base, 3)
-    grid: CellGrid
-    face_index: np.ndarray               # particles of the trailing face
-    params: StepParams
+    # static
+    integrator: Integrator
+    box: Box
     springs: Springs
-    mask: np.ndarray                     # (n,) bit o set: neighbour o exists
-    face: np.ndarray                     # (n,) 1.0 on the trailing face (0 if no piston)
-    # state, double-buffered: (2, 3, pad + n + pad)
+    piston: Piston
+    base: Base
+    law: JunctionLaw
+    # state: positions and velocities double-buffered, (2, 3, pad + n + pad)
     pos: np.ndarray
     vel: np.ndarray
-    junctions: np.ndarray                # (nb, capacity) base indices, −1 free
-    broken: np.ndarray                   # (nb, BROKEN_CAPACITY or 1)
-    n_broken: np.ndarray                 # (nb,)
-    junction_search: np.ndarray          # (nb, 4) where the last search for new junctions was, ρ²
-    contact_force: np.ndarray            # (3, nb) elastic junction force at the last step
-    contact_damping: np.ndarray          # (nb,) η_b × junction count at the last step
-    contact_count: np.ndarray            # (nb,)
-    break_loss: np.ndarray               # (nb,)
-    contact_err: np.ndarray              # (nb,)
-    dissipation: np.ndarray              # (nb,) accumulated since the last field frame
-    power: np.ndarray                    # (n,) damping power at the last step
-    acc: np.ndarray                      # (N_ACC,)
-    error: np.ndarray                    # (3,)
+    table: JunctionTable
+    contacts: Contacts
+    totals: Totals
+    # rewritten every step
+    work: Work
 
-    _STATE = ("pos", "vel", "junctions", "broken", "n_broken", "junction_search",
-              "contact_force", "contact_damping", "contact_count", "break_loss", "contact_err",
-              "dissipation", "power", "acc", "error")
+    #: The state besides ``pos`` and ``vel``: these fields, each a namedtuple of arrays.
+    STATE_GROUPS = ("table", "contacts", "totals")
 
     @property
     def n(self) -> int:
-        return self.mask.shape[0]
+        return self.springs.mask.shape[0]
 
     def lattice(self, array: np.ndarray, buffer: int) -> np.ndarray:
         """View of ``pos`` or ``vel`` buffer as (3, nz, ny, nx)."""
         nx, ny, nz = self.shape
         return array[buffer, :, self.pad:self.pad + self.n].reshape(3, nz, ny, nx)
 
+    def state_arrays(self) -> dict[str, np.ndarray]:
+        """Every state array by name (``pos``, ``vel``, then ``group.field``)."""
+        arrays = {"pos": self.pos, "vel": self.vel}
+        for g in self.STATE_GROUPS:
+            group = getattr(self, g)
+            arrays.update({f"{g}.{f}": a for f, a in zip(group._fields, group)})
+        return arrays
+
     def kernel_args(self) -> tuple:
-        """The arrays of :func:`slipsim.engine.kernels.advance`, after step0 and nsteps."""
-        return (self.params, self.springs, self.mask, self.face, self.face_index, self.base,
-                self.grid.start, self.grid.items, self.junctions, self.broken, self.n_broken,
-                self.junction_search, self.contact_force, self.contact_damping,
-                self.contact_count, self.break_loss, self.contact_err, self.dissipation,
-                self.power, self.acc, self.error)
+        """The arguments of :func:`slipsim.engine.kernels.advance` after step0 and nsteps."""
+        return (self.integrator, self.box, self.springs, self.piston, self.base, self.law,
+                self.table, self.contacts, self.totals, self.work)
 
     def copy_state(self) -> dict:
-        return {n: getattr(self, n).copy() for n in self._STATE}
+        return {n: a.copy() for n, a in self.state_arrays().items()}
 
     def restore_state(self, saved: dict) -> None:
+        arrays = self.state_arrays()
         for n, a in saved.items():
-            getattr(self, n)[...] = a
+            arrays[n][...] = a
+
+    def array_bytes(self) -> tuple[int, int]:
+        """(bytes of the per-run arrays: state and work, bytes of the static arrays)."""
+        static = sum(a.nbytes for group in (self.springs, self.piston, self.base)
+                     for a in group if isinstance(a, np.ndarray))
+        per_run = sum(a.nbytes for a in self.state_arrays().values()) + sum(
+            a.nbytes for a in self.work)
+        return per_run, static + self.initial_positions.nbytes
 
 
 def neighbour_mask(nx: int, ny: int, nz: int, offsets: np.ndarray) -> np.ndarray:
@@ -117,11 +152,8 @@ def build_system(cfg, d, rng: np.random.Generator) -> System:
         base = make_base(d.base_nx, d.base_ny, l0, cfg.base.roughness, cfg.base.distribution, rng)
     else:
         base = np.zeros((0, 3))
-    # new junctions form within l0, so cells of side l0 and their 3 x 3 neighbourhood suffice
-    grid = CellGrid(base, l0)
     on_face = trailing_face(initial, l0)
     x_w0 = float(initial[on_face, 0].min()) - cfg.piston.gap
-    piston_on = bool(cfg.piston.enabled)
 
     # the domain: leaving it means the integration has blown up
     pts = np.vstack([initial, base]) if base_on else initial
@@ -130,43 +162,37 @@ def build_system(cfg, d, rng: np.random.Generator) -> System:
     hi = pts.max(axis=0) + margin
     z_lo = -2.0 * l0 if base_on else lo[2]
 
-    f_critical = cfg.contact.critical_force
-    params = StepParams(
-        dt=d.dt, m0=d.m0, g=d.g, x_w0=x_w0, vw=d.vw, settle_time=cfg.run.settle_time,
-        kw=d.kw, piston_on=piston_on, l0=l0, kb=d.kb, eta_b=d.eta_contact,
-        reach=cfg.contact.adhesion * l0,
-        f_critical=np.inf if f_critical is None else float(f_critical),
-        irreversible=bool(cfg.contact.irreversible), base_on=base_on,
-        grid_x=float(grid.origin[0]), grid_y=float(grid.origin[1]), grid_cell=grid.cell,
-        grid_nx=int(grid.ncx), grid_ny=int(grid.ncy),
-        x_lo=float(lo[0]), x_hi=float(hi[0]), y_lo=float(lo[1]), y_hi=float(hi[1]),
-        z_lo=float(z_lo), z_hi=float(hi[2]),
-    )
     offsets = np.array(NN_OFFSETS + NNN_OFFSETS, dtype=np.int64)
     flat = offsets @ np.array([1, nx, nx * ny])
-    springs = Springs(*(int(o) for o in flat), k1=d.k1, k2=d.k2, rest1=l0,
-                      rest2=SQRT2 * l0, eta1=d.eta1, eta2=d.eta2)
+    f_critical = cfg.contact.critical_force
     pad = nx * ny + nx + 1
-
     # unused slots sit far away (never at distance zero), and are masked out anyway
     pos = np.full((2, 3, n + 2 * pad), 1.0e6 * max(nx, ny, nz) * l0)
     pos[:, :, pad:pad + n] = initial.T
-    cap = junction_capacity(cfg.contact.adhesion)
     return System(
-        shape=(nx, ny, nz), pad=pad, initial_positions=initial, base=base, grid=grid,
-        face_index=np.flatnonzero(on_face).astype(np.int64) if piston_on
-        else np.zeros(0, dtype=np.int64),
-        params=params, springs=springs, mask=neighbour_mask(nx, ny, nz, offsets),
-        face=(on_face & piston_on).astype(np.float64),
+        shape=(nx, ny, nz), pad=pad, initial_positions=initial,
+        integrator=Integrator(dt=d.dt, m0=d.m0, g=d.g),
+        box=Box(x_lo=float(lo[0]), x_hi=float(hi[0]), y_lo=float(lo[1]), y_hi=float(hi[1]),
+                z_lo=float(z_lo), z_hi=float(hi[2])),
+        springs=Springs(*(int(o) for o in flat), k1=d.k1, k2=d.k2, rest1=l0, rest2=SQRT2 * l0,
+                        eta1=d.eta1, eta2=d.eta2, mask=neighbour_mask(nx, ny, nz, offsets)),
+        # no piston: no particle on its face
+        piston=Piston(face_index=np.flatnonzero(on_face & bool(cfg.piston.enabled)),
+                      x_w0=x_w0, vw=d.vw, start=cfg.run.settle_time, kw=d.kw),
+        base=base_with_grid(base, l0),
+        law=JunctionLaw(l0=l0, kb=d.kb, eta_b=d.eta_contact, reach=cfg.contact.adhesion * l0,
+                        f_critical=np.inf if f_critical is None else float(f_critical),
+                        irreversible=bool(cfg.contact.irreversible)),
         pos=pos, vel=np.zeros_like(pos),
-        junctions=np.full((nb, cap), -1, dtype=np.int64),
-        broken=np.full((nb, BROKEN_CAPACITY if cfg.contact.irreversible else 1), -1,
-                       dtype=np.int64),
-        n_broken=np.zeros(nb, dtype=np.int64),
-        # ρ² < 0: search at the first step
-        junction_search=np.full((nb, 4), -1.0),
-        contact_force=np.zeros((3, nb)), contact_damping=np.zeros(nb),
-        contact_count=np.zeros(nb, dtype=np.int64), break_loss=np.zeros(nb),
-        contact_err=np.zeros(nb, dtype=np.int64), dissipation=np.zeros(nb),
-        power=np.zeros(n), acc=np.zeros(N_ACC), error=np.zeros(3, dtype=np.int64),
+        table=junction_table(nb, junction_capacity(cfg.contact.adhesion)),
+        contacts=Contacts(
+            broken=np.full((nb, BROKEN_CAPACITY if cfg.contact.irreversible else 1), -1,
+                           dtype=np.int64),
+            n_broken=np.zeros(nb, dtype=np.int64),
+            search=np.full((nb, 4), -1.0),           # ρ² < 0: search at the first step
+            force=np.zeros((3, nb)), damping=np.zeros(nb),
+            count=np.zeros(nb, dtype=np.int64), loss=np.zeros(nb),
+            err=np.zeros(nb, dtype=np.int64), dissipation=np.zeros(nb)),
+        totals=Totals(acc=np.zeros(N_ACC), error=np.zeros(3, dtype=np.int64)),
+        work=Work(push=np.zeros(n), power=np.zeros(n), invalid=np.zeros(n, dtype=np.uint8)),
     )

@@ -32,28 +32,55 @@ def junction_force(dx, dy, dz, kb, l0):
     return s * dx, s * dy, s * dz, r
 
 
-def forces_reference(bottom, vel, base, kb, l0, eta_b):
-    """NumPy twin for geometric friction (A = 1): all pairs closer than l0 are junctions.
+def forces_reference(bottom, vel, base, kb, l0, eta_b, reach=None, f_critical=np.inf,
+                     joined=None, broken=None, irreversible=False):
+    """NumPy twin of one step's junction rules and forces, all pairs at once.
 
-    ``bottom``/``vel`` (n, 3), ``base`` (m, 3).  Returns ``(elastic (n,3), damping (n,3),
-    count (n,), dissipation_rate (n,))``.  All pairs: for tests on small systems only.
+    ``bottom``/``vel`` (n, 3), ``base`` (m, 3); ``joined`` (n, m) bool: the pairs joined
+    before this step (none by default), ``broken`` (n, m) bool: the pairs that may never
+    join again.  A joined pair stays joined while ``|d| ≤ reach`` (default l0) and its
+    tension ``kb (|d| − l0) ≤ f_critical``; a pair not joined nor broken joins when
+    ``|d| < l0``.  With the defaults (A = 1) the junctions are all pairs closer than l0.
+    Returns a dict: ``elastic`` (n, 3), ``damping`` (n, 3), ``count`` (n,),
+    ``dissipation_rate`` (n,), ``joined`` (n, m) after the step, ``loss`` (n,) energy
+    released by junctions breaking (adhesive ones only) and ``broken`` (n, m) after it.
+    All pairs: for tests on small systems only.
     """
+    reach = l0 if reach is None else reach
     d = base[None, :, :] - bottom[:, None, :]
     r = np.linalg.norm(d, axis=2)
-    on = r < l0
+    before = np.zeros(r.shape, dtype=bool) if joined is None else joined
+    broken = np.zeros(r.shape, dtype=bool) if broken is None else broken
+    tension = kb * (r - l0)
+    kept = before & (r <= reach) & (tension <= f_critical)
+    breaking = before & ~kept
+    on = kept | (~before & ~broken & (r < l0))
+    loss = (0.5 * kb * (r - l0) ** 2 * breaking).sum(axis=1) if reach > l0 else np.zeros(len(r))
+    if irreversible:
+        broken = broken | (breaking & (tension > f_critical))
     s = np.where(on, kb * (r - l0) / r, 0.0)
-    elastic = (s[:, :, None] * d).sum(axis=1)
     count = on.sum(axis=1)
-    damping = -eta_b * count[:, None] * vel
-    rate = eta_b * count * np.einsum("ij,ij->i", vel, vel)
-    return elastic, damping, count, rate
+    return {"elastic": (s[:, :, None] * d).sum(axis=1),
+            "damping": -eta_b * count[:, None] * vel, "count": count,
+            "dissipation_rate": eta_b * count * np.einsum("ij,ij->i", vel, vel),
+            "joined": on, "loss": loss, "broken": broken}
 
 
-def junction_energy_reference(bottom, base, junctions, kb, l0) -> float:
-    """½ kb (|d| − l0)² summed over the listed junctions (rows of base indices, −1 = empty)."""
-    total = 0.0
-    for i, row in enumerate(junctions):
-        for j in row[row >= 0]:
-            r = np.linalg.norm(base[j] - bottom[i])
-            total += 0.5 * kb * (r - l0) ** 2
-    return total
+def pairs(rows, m: int) -> np.ndarray:
+    """(n, m) bool of the pairs listed in ``rows`` (n, k) of base indices, −1 = empty."""
+    out = np.zeros((len(rows), m), dtype=bool)
+    i, q = np.nonzero(rows >= 0)
+    out[i, rows[i, q]] = True
+    return out
+
+
+def junction_energy(bottom, base, junctions, kb, l0) -> float:
+    """½ kb (|d| − l0)² summed over the junctions: ``bottom`` (3, n) positions, ``junctions``
+    (n, k) rows of base indices (−1 = empty)."""
+    mask = junctions >= 0
+    if not mask.any():
+        return 0.0
+    i, _ = np.nonzero(mask)
+    d = base[junctions[mask]] - bottom[:, i].T
+    r = np.sqrt((d * d).sum(axis=1))
+    return 0.5 * kb * float(((r - l0) ** 2).sum())

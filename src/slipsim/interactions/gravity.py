@@ -1,7 +1,7 @@
 """Gravity and normal load (thesis §4.7, eq. 4.25): ``−m0 g′ ẑ`` on every slider particle.
 
 The thesis folds the normal load into an effective g′ and (§4.7) writes "−y";
-z is vertical everywhere else, so gravity acts along −z (MODEL.md §7).
+z is vertical everywhere else, so gravity acts along −z (docs/model.md, "Corrections of the thesis").
 """
 from __future__ import annotations
 

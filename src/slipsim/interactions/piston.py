@@ -1,8 +1,7 @@
 """The piston (thesis §4.6, eq. 4.23): a wall at ``x_w(t)`` pushing the trailing face.
 
 ``F_x = kw · max(x_w − x_i, 0)`` on each trailing-face particle; the wall moves
-at vw regardless of the slider, starting after the settle time:
-``x_w(t) = x_w0 + vw · max(t − t_settle, 0)``.
+at vw regardless of the slider, from its start time on (the settle time).
 """
 from __future__ import annotations
 
@@ -17,8 +16,16 @@ def piston_force(x, xw, kw):
     return kw * overlap if overlap > 0.0 else 0.0   # a select: keeps particle loops vectorised
 
 
-def wall_position(t, x_w0: float, vw: float, settle_time: float):
-    return x_w0 + vw * np.maximum(np.asarray(t, dtype=np.float64) - settle_time, 0.0)
+@law
+def wall_position(t, x_w0, vw, start):
+    """x_w(t): the wall's position at time t (the kernels and the observables use this)."""
+    return x_w0 + vw * max(t - start, 0.0)
+
+
+@law
+def wall_speed(t, vw, start):
+    """dx_w/dt at time t: vw from the start time on (the piston's power is F · this)."""
+    return vw if t >= start else 0.0
 
 
 def energy(x_face, xw: float, kw: float) -> float:

@@ -45,8 +45,9 @@ def forces_reference(pos, vel, i, j, k, rest, eta):
     return elastic, damping, diss
 
 
-def lattice_energy(pos, k1: float, k2: float, l0: float) -> float:
-    """Elastic energy ½ k (|d| − eq)² of every internal spring, ``pos`` shaped (3, nz, ny, nx)."""
+def lattice_energy_reference(pos, k1: float, k2: float, l0: float) -> float:
+    """NumPy twin of the compiled ``lattice_energy``: ½ k (|d| − eq)² of every internal spring,
+    ``pos`` shaped (3, nz, ny, nx)."""
     total = 0.0
     for k, rest, offsets in ((k1, l0, NN_HALF), (k2, SQRT2 * l0, NNN_HALF)):
         for offset in offsets:

@@ -401,6 +401,11 @@ class H5MDWriter:
         ):
             self.flush()
 
+    def marks_interval(self, step: int) -> bool:
+        """Each field frame ends an interval: its ``dissipation`` and ``displacement`` are
+        since the previous field frame (or the start)."""
+        return self._fields.last_step == step
+
     def flush(self) -> None:
         """Write the buffered rows and flush the file (two phases: values, then steps)."""
         if self._file is None:

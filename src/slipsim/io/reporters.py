@@ -44,7 +44,20 @@ class Frame(Protocol):
         """Whole-slider observables, keys of :data:`slipsim.observables.SERIES`."""
 
     def fields(self) -> dict[str, np.ndarray]:
-        """Bottom-layer fields, keys of :data:`slipsim.observables.FIELDS`, (ny, nx) [+ (3,)]."""
+        """Bottom-layer fields, keys of :data:`slipsim.observables.FIELDS`, (ny, nx) [+ (3,)].
+
+        ``dissipation`` and ``displacement`` are taken over the interval since step
+        :attr:`since` (see :class:`MarksIntervals`).
+        """
+
+    @property
+    def since(self) -> int:
+        """The step of the last interval mark (0 if none): where the interval fields start."""
+
+    def cumulative(self) -> dict[str, np.ndarray]:
+        """Bottom-layer quantities since step 0, for any other interval (differences of two
+        frames): ``dissipation`` (ny, nx) J and ``displacement`` from the initial positions
+        (ny, nx, 3) m."""
 
     def positions(self) -> np.ndarray:
         """(n_slider, 3) slider positions, particle index i + nx*j + nx*ny*k."""
@@ -69,3 +82,19 @@ class Reporter(Protocol):
 
     def close(self) -> None:
         """Flush and release resources; called once, also after errors and Ctrl-C."""
+
+
+@runtime_checkable
+class MarksIntervals(Protocol):
+    """A reporter that also says where the interval fields of the frames restart.
+
+    After every frame, if any reporter's :meth:`marks_interval` says so, the interval
+    quantities (``dissipation``, ``displacement``) count from that frame on.  The engine
+    keeps one running float64 sum per bottom particle between marks, so the recorded
+    values do not depend on how long the run has gone; the marks of all reporters
+    together cut the intervals, so a reporter that wants intervals of its own without
+    cutting the others' takes differences of :meth:`Frame.cumulative` instead.
+    """
+
+    def marks_interval(self, step: int) -> bool:
+        """Whether the interval quantities restart after the frame of ``step``."""
