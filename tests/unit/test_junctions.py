@@ -21,14 +21,14 @@ class OneJunction:
         # the junction law: l0, kb, reach, critical force, irreversible
         self.law = (L0, KB, adhesion * L0, f_critical, irreversible)
         self.jl = np.full(8, -1, dtype=np.int64)
-        self.columns = np.zeros((8, 0))
+        self.columns = np.zeros((1, 8, 0))
         self.broken = np.full(4, -1, dtype=np.int64)
         self.n_broken = 0
         self.last_search = np.full(4, -1.0)
 
     def at(self, height, x=0.0, y=0.0):
         fx, fy, fz, n, loss, self.n_broken, err = _junctions(
-            x, y, height, self.base, *self.law, self.jl, self.columns, self.broken,
+            x, y, height, self.base, *self.law, self.jl, self.columns, 0, self.broken,
             self.n_broken, self.last_search)
         return fz, n, loss, err
 

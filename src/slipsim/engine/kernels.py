@@ -86,7 +86,8 @@ Totals = namedtuple("Totals", "acc error")
 # Work arrays, rewritten every step (not state):
 
 #: Per particle: the piston's push (zero off the face), the damping power, and 1 where
-#: the particle left the domain or is not finite.
+#: the particle left the domain or is not finite (int64: a narrower store, uint8 or bool,
+#: stops LLVM vectorising the particle loops, measured 2.5x slower).
 Work = namedtuple("Work", "push power invalid")
 
 #: Names of the per-junction state columns (``JunctionTable.columns``); none yet.
@@ -180,8 +181,8 @@ def _kick_drift(px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, a, fx, fy, fz, g
                 push, integ, box):
     """Add the piston's push and gravity, advance slot ``a`` from buffer (p, u) into (q, w).
 
-    Returns its damping power −F_damp · v(t_s), and whether it left the domain or is not
-    finite (NaN fails every comparison, so one test catches both).  One-dimensional views
+    Returns its damping power −F_damp · v(t_s), and 1 if it left the domain or is not
+    finite, else 0 (NaN fails every comparison, so one test catches both).  One-dimensional views
     and no branches: the loop over particles around it vectorises.
     """
     a = np.uint64(a)
@@ -205,24 +206,25 @@ def _kick_drift(px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, a, fx, fy, fz, g
     power = -0.5 * (gx * (vxi + vx) + gy * (vyi + vy) + gz * (vzi + vz))
     inside = ((x >= box.x_lo) & (x <= box.x_hi) & (y >= box.y_lo) & (y <= box.y_hi)
               & (z >= box.z_lo) & (z <= box.z_hi) & (abs(vx) + abs(vy) + abs(vz) < np.inf))
-    return power, not inside
+    return power, 0 if inside else 1
 
 
 @law
-def _junctions(x, y, z, base, l0, kb, reach, f_critical, irreversible, jl, cols, broken,
-               nb_broken, last):
+def _junctions(x, y, z, base, l0, kb, reach, f_critical, irreversible, jl, columns, row,
+               broken, nb_broken, last):
     """Update the junctions of one bottom particle and return their elastic force.
 
-    ``jl`` holds its junctions' base indices (−1 = free), ``cols`` their per-junction
-    state (a row per slot, moved with it; zero when formed); ``broken`` the base particles
-    it may never join again.  ``last`` = (x, y, z, ρ²) of the last search for new
+    ``jl`` holds its junctions' base indices (−1 = free), ``columns[row]`` their
+    per-junction state (one row per slot, moved with it; zero when formed; the whole
+    table and a row index, not a view of the row: a view per particle and step costs a
+    few per cent of the step); ``broken`` the base particles it may never join again.  ``last`` = (x, y, z, ρ²) of the last search for new
     junctions: every base particle it could join was then farther than l0 + ρ, so
     while it stays within ρ of that point and no junction breaks, no junction can form
     and the search is skipped (the result is the same as searching every step).
     Returns (fx, fy, fz, count, break_loss, n_broken, error).
     """
     position = base.position
-    ncol = cols.shape[1]
+    ncol = columns.shape[2]
     fx = 0.0
     fy = 0.0
     fz = 0.0
@@ -253,7 +255,7 @@ def _junctions(x, y, z, base, l0, kb, reach, f_critical, irreversible, jl, cols,
             continue
         jl[n] = j
         for k in range(ncol):
-            cols[n, k] = cols[q, k]
+            columns[row, n, k] = columns[row, q, k]
         n += 1
         fx += ax
         fy += ay
@@ -305,7 +307,7 @@ def _junctions(x, y, z, base, l0, kb, reach, f_critical, irreversible, jl, cols,
                     continue
                 jl[n] = j
                 for k in range(ncol):
-                    cols[n, k] = 0.0
+                    columns[row, n, k] = 0.0
                 n += 1
                 ax, ay, az, r = junction_force(dx, dy, dz, kb, l0)
                 fx += ax
@@ -353,12 +355,13 @@ def _any(flags, n):
 
 
 @parallel_kernel
-def advance(pos, vel, step0, nsteps, integ, box, springs, piston, base, law, table, contacts,
-            totals, work):
+def advance(pos, vel, step0, nsteps, integrator, box, springs, piston, base, law, table,
+            contacts, totals, work):
     """Advance ``nsteps`` steps from step ``step0``; returns the number of steps done.
 
     Stops after the first step whose checks failed; ``totals.error`` then holds
-    (code, particle index, step at which the bad state was reached).
+    (code, particle index, step at which the bad state was reached).  The inputs after
+    ``nsteps`` are the namedtuples above; ``System.kernel_args`` passes them by these names.
     """
     mask = springs.mask
     face_index = piston.face_index
@@ -372,7 +375,7 @@ def advance(pos, vel, step0, nsteps, integ, box, springs, piston, base, law, tab
     n = mask.shape[0]
     nb = contact_count.shape[0]
     pad = (pos.shape[2] - n) // 2
-    dt = integ.dt
+    dt = integrator.dt
     base_on = base.position.shape[0] > 0
     for s in range(nsteps):
         step = step0 + s
@@ -396,7 +399,7 @@ def advance(pos, vel, step0, nsteps, integ, box, springs, piston, base, law, tab
                 a = pad + i
                 fx, fy, fz, cnt, loss, nbr, err = _junctions(
                     px[a], py[a], pz[a], base, law.l0, law.kb, law.reach, law.f_critical,
-                    law.irreversible, junctions[i], columns[i], broken[i], n_broken[i],
+                    law.irreversible, junctions[i], columns, i, broken[i], n_broken[i],
                     search[i])
                 n_broken[i] = nbr
                 contact_force[0, i] = fx
@@ -420,7 +423,7 @@ def advance(pos, vel, step0, nsteps, integ, box, springs, piston, base, law, tab
                 px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, a,
                 f[0] + contact_force[0, u], f[1] + contact_force[1, u],
                 f[2] + contact_force[2, u], f[3] - eta_b * vxi, f[4] - eta_b * vyi,
-                f[5] - eta_b * vzi, push[u], integ, box)
+                f[5] - eta_b * vzi, push[u], integrator, box)
         # 4. every other layer
         for i in prange(nb, n):
             a = pad + i
@@ -428,7 +431,7 @@ def advance(pos, vel, step0, nsteps, integ, box, springs, piston, base, law, tab
             f = _lattice_force(px, py, pz, ux, uy, uz, a, mask[u], springs)
             power[u], invalid[u] = _kick_drift(
                 px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, a,
-                f[0], f[1], f[2], f[3], f[4], f[5], push[u], integ, box)
+                f[0], f[1], f[2], f[3], f[4], f[5], push[u], integrator, box)
         # 5. sums in index order, and the checks
         damping_power = _ordered_sum(power, 0, n)
         loss = _ordered_sum(break_loss, 0, nb) if base_on else 0.0

@@ -6,6 +6,7 @@ slider inset 2·l0 from the base's y = 0 edge.
 """
 from __future__ import annotations
 
+import inspect
 import math
 from dataclasses import dataclass
 
@@ -33,7 +34,11 @@ from .kernels import (
     Springs,
     Totals,
     Work,
+    advance,
 )
+
+#: advance()'s inputs after (pos, vel, step0, nsteps), by name: System has fields of these names.
+KERNEL_INPUTS = tuple(inspect.signature(advance.py_func).parameters)[4:]
 
 #: Capacity of the table of junctions a broken irreversibly (per bottom particle).
 BROKEN_CAPACITY = 64
@@ -109,9 +114,9 @@ class System:
         return arrays
 
     def kernel_args(self) -> tuple:
-        """The arguments of :func:`slipsim.engine.kernels.advance` after step0 and nsteps."""
-        return (self.integrator, self.box, self.springs, self.piston, self.base, self.law,
-                self.table, self.contacts, self.totals, self.work)
+        """The arguments of :func:`slipsim.engine.kernels.advance` after step0 and nsteps:
+        the fields of the same names."""
+        return tuple(getattr(self, name) for name in KERNEL_INPUTS)
 
     def copy_state(self) -> dict:
         return {n: a.copy() for n, a in self.state_arrays().items()}
@@ -194,5 +199,5 @@ def build_system(cfg, d, rng: np.random.Generator) -> System:
             count=np.zeros(nb, dtype=np.int64), loss=np.zeros(nb),
             err=np.zeros(nb, dtype=np.int64), dissipation=np.zeros(nb)),
         totals=Totals(acc=np.zeros(N_ACC), error=np.zeros(3, dtype=np.int64)),
-        work=Work(push=np.zeros(n), power=np.zeros(n), invalid=np.zeros(n, dtype=np.uint8)),
+        work=Work(push=np.zeros(n), power=np.zeros(n), invalid=np.zeros(n, dtype=np.int64)),
     )
