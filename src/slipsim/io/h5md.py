@@ -484,6 +484,11 @@ class H5MDWriter:
         ):
             self.flush()
 
+    def marks_interval(self, step: int) -> bool:
+        """Each field frame ends an interval: its ``dissipation`` and ``displacement`` are
+        since the previous field frame (or the start)."""
+        return self._fields.last_step == step
+
     def _reserve(self) -> None:
         """Allocate the space this flush will write (see "Full disk" in the module docstring);
         DiskFull, with the buffered rows dropped, when there is none."""
