@@ -39,10 +39,10 @@ class RunSummary:
 
 def _is_slipsim_run(path: Path) -> bool:
     """Whether ``path`` is an HDF5 file whose creator is slipsim (a killed run's too)."""
-    from .io.reader import _open
+    from .io.reader import open_h5
 
     try:
-        with _open(path) as f:
+        with open_h5(path) as f:
             name = f["h5md/creator"].attrs["name"]
     except Exception:  # noqa: BLE001 - anything unreadable is not ours to delete
         return False

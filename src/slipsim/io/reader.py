@@ -88,7 +88,9 @@ def _set_read_attempts(fapl, attempts: int) -> None:
     fn(fapl.id, attempts)
 
 
-def _open(path: Path) -> h5py.File:
+def open_h5(path: Path) -> h5py.File:
+    """A run file opened for reading, as every reader of slipsim opens it (also ``--force``'s
+    check that a file is slipsim's); CorruptFile when it is shorter than it says."""
     # SWMR read: required for a file whose writer is alive or was killed (its superblock
     # still says "open for SWMR write"); no file locking: never wait for, or trip over, the
     # writer's lock (and work on file systems without flock).
@@ -288,7 +290,7 @@ def open_run(path) -> RunData:
 
 
 def _read(file: Path) -> RunData:
-    with _open(file) as f:
+    with open_h5(file) as f:
         _require(f, file)
         params = f.get("parameters")
         pattrs = params.attrs if params is not None else {}
