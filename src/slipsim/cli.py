@@ -21,7 +21,7 @@ from typing import Callable, NamedTuple, Sequence
 
 from slipsim._version import __version__
 from slipsim.arguments import add_config_arguments, config_from_args
-from slipsim.errors import SlipsimError
+from slipsim.errors import NO_SPACE, SlipsimError
 
 
 class Command(NamedTuple):
@@ -230,11 +230,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SlipsimError as exc:
         return _error(args, " ".join(str(exc).splitlines()) or type(exc).__name__, exc.exit_code)
     except OSError as exc:  # an output that cannot be written (stdout, --out)
-        if exc.errno in (errno.ENOSPC, errno.EDQUOT) and _is_stdout(exc):
+        if exc.errno in NO_SPACE and _is_stdout(exc):
             sys.stdout = open(os.devnull, "w")
         where = exc.filename if exc.filename is not None else "stdout" if _is_stdout(exc) else ""
         text = f"{where}: {exc.strerror or exc}" if where else str(exc.strerror or exc)
-        return _error(args, text, 3 if exc.errno in (errno.ENOSPC, errno.EDQUOT) else 2)
+        return _error(args, text, 3 if exc.errno in NO_SPACE else 2)
     except KeyboardInterrupt:
         return _error(args, "interrupted", 130, prefix="slipsim: ")
     finally:
@@ -247,7 +247,7 @@ def _terminate(signum, frame):
 
 
 def _is_stdout(exc: OSError) -> bool:
-    return exc.filename is None and exc.errno in (errno.ENOSPC, errno.EDQUOT, errno.EIO)
+    return exc.filename is None and exc.errno in (*NO_SPACE, errno.EIO)
 
 
 def _error(args, message: str, code: int, prefix: str = "slipsim: error: ") -> int:

@@ -1,5 +1,10 @@
 """Exceptions with one-line messages meant for users (the CLI prints them as is)."""
 
+import errno
+
+#: The error numbers of an output that ran out of space (a full disk, a spent quota).
+NO_SPACE = (errno.ENOSPC, errno.EDQUOT)
+
 
 class SlipsimError(Exception):
     """Base class; ``exit_code`` is what the CLI exits with."""

@@ -56,7 +56,6 @@ flushes readable.  Where the file system cannot allocate ahead, nothing is reser
 """
 from __future__ import annotations
 
-import errno
 import getpass
 import json
 import os
@@ -67,7 +66,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from slipsim.errors import DiskFull
+from slipsim.errors import NO_SPACE, DiskFull
 from slipsim.io.files import default_mode, write_text
 from slipsim.io.reporters import Frame, Periodic
 from slipsim.observables import FIELDS, SERIES, SNAPSHOT
@@ -84,7 +83,6 @@ STEP_FILL = -1
 
 #: Metadata one flush may add beyond the new chunks (measured up to 12 KiB; 10x that).
 FLUSH_SLACK = 128 << 10
-_FULL = (errno.ENOSPC, errno.EDQUOT)
 
 _TARGET_CHUNK_BYTES = 1 << 20  # ~1 MiB chunks
 _SERIES_CHUNK_FRAMES = 64
@@ -155,7 +153,7 @@ def _allocate(fd: int, offset: int, length: int) -> None:
     try:
         os.posix_fallocate(fd, offset, length)
     except OSError as exc:
-        if exc.errno in _FULL:
+        if exc.errno in NO_SPACE:
             raise
 
 
@@ -326,7 +324,7 @@ class H5MDWriter:
         try:
             write_text(self.directory / CONFIG_FILE, config_toml)
         except OSError as exc:
-            if exc.errno in _FULL:
+            if exc.errno in NO_SPACE:
                 raise disk_full(self.directory / CONFIG_FILE, exc) from None
             raise
 

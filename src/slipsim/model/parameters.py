@@ -17,7 +17,7 @@ import tomli_w
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from slipsim.errors import ConfigError
-from slipsim.model.derived import check_derived, derive, stability_problem
+from slipsim.model.derived import INT_MAX, check_derived, derive, stability_problem
 
 __all__ = [
     "SliderConfig", "MaterialConfig", "DampingConfig", "BaseConfig", "ContactConfig",
@@ -164,7 +164,7 @@ class OutputConfig(_Section):
 
 
 class SimulationConfig(_Section):
-    seed: int = Field(0, ge=0, le=2**63 - 1)
+    seed: int = Field(0, ge=0, le=INT_MAX)
     slider: SliderConfig = Field(default_factory=SliderConfig)
     material: MaterialConfig = Field(default_factory=MaterialConfig)
     damping: DampingConfig = Field(default_factory=DampingConfig)
