@@ -172,7 +172,8 @@ COMMANDS: dict[str, Command] = {
                      _add_bench_arguments, _cmd_bench),
     "analyze": Command("measure friction, steady state, cycles, spectra, slip events and fronts of a run",
                        _add_analyze_arguments, _cmd_analyze),
-    "study": Command("reproduce a study of the thesis (steady: chapter 8, onset: chapter 9)",
+    "study": Command("reproduce a study of the thesis (steady: chapter 8, onset: chapter 9) or "
+                     "ask chapter 8's questions on other bases (interfaces)",
                      _add_study_arguments, _cmd_study),
     "export-vtk": Command("write the snapshots as a ParaView time series (RUN/vtk/slider.pvd)",
                           *_viz("export_vtk")),

@@ -1,4 +1,4 @@
-"""``slipsim study steady|onset [--out DIR] [--time T] [--no-sensitivity] [--force] [--quiet]``."""
+"""``slipsim study steady|onset|interfaces [--out DIR] [--time T] [--no-sensitivity] [--force] [--quiet]``."""
 
 from __future__ import annotations
 
@@ -22,14 +22,16 @@ def _positive(text: str) -> float:
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "study",
-        choices=("steady", "onset"),
-        help="steady: thesis chapter 8 (preset thesis); onset: chapter 9 (preset onset)",
+        choices=("steady", "onset", "interfaces"),
+        help="steady: thesis chapter 8 (preset thesis); onset: chapter 9 (preset onset); "
+        "interfaces: chapter 8's questions on self-affine and incommensurate bases",
     )
     p.add_argument("--out", type=Path, help="output directory (default: runs/study-STUDY)")
     p.add_argument(
         "--time",
         type=_positive,
-        help="simulated time of the main run in s (default: steady 5, onset the preset's 0.15)",
+        help="simulated time of the main run in s (default: steady 5, onset the preset's 0.15, "
+        "interfaces 3 for each run)",
     )
     p.add_argument(
         "--sensitivity-time",
@@ -61,6 +63,10 @@ def run(args: argparse.Namespace) -> int:
             force=args.force,
             quiet=args.quiet,
         )
+    elif args.study == "interfaces":
+        from slipsim.studies.interfaces import run_study
+
+        run_study(out, time=args.time or 3.0, force=args.force, quiet=args.quiet)
     else:
         from slipsim.studies.onset import run_study
 

@@ -96,6 +96,7 @@ def sweep(
     *,
     force: bool,
     quiet: bool,
+    what: str = "sensitivity",
 ) -> dict[str, dict]:
     """``measure(run)`` of short runs of ``preset`` with ``common`` overrides plus each variant's
     (``{"": []}`` is the baseline), run into ``out/<label>``; the full ``analysis`` of each
@@ -109,7 +110,7 @@ def sweep(
             out / name.replace("=", "_"),
             force=force,
             quiet=quiet,
-            label=f"sensitivity {i}/{len(variants)} ({name})",
+            label=f"{what} {i}/{len(variants)} ({name})",
         )
         results[name] = {k: v for k, v in measure(run).items() if k != "analysis"}
     return results
@@ -140,18 +141,22 @@ def comparison_table(rows: list[Row]) -> str:
 
 
 def write_outputs(
-    out: Path, title: str, rows: list[Row], sensitivity: str, data: dict, figures: list[str], notes: str
+    out: Path, title: str, rows: list[Row] | str, sensitivity: str, data: dict, figures: list[str],
+    notes: str
 ) -> None:
-    """``study.json`` and ``table.md`` in ``out``."""
+    """``study.json`` and ``table.md`` in ``out``; ``rows`` are the comparison with the thesis,
+    or a study's own markdown table."""
     from slipsim.io.files import write_text
 
-    write_text(out / "study.json", json.dumps({**data, "table": [asdict(r) for r in rows]}, indent=2))
-    parts = [f"# {title}", "", comparison_table(rows), "", notes, ""]
+    table = rows if isinstance(rows, str) else comparison_table(rows)
+    extra = {} if isinstance(rows, str) else {"table": [asdict(r) for r in rows]}
+    write_text(out / "study.json", json.dumps({**data, **extra}, indent=2))
+    parts = [f"# {title}", "", table, "", notes, ""]
     if sensitivity:
         parts += ["## Sensitivity to the parameters we chose", "", sensitivity, ""]
     parts += ["## Figures", ""] + [f"![{Path(f).stem}]({f})" for f in figures]
     write_text(out / "table.md", "\n".join(parts) + "\n")
-    print(comparison_table(rows))
+    print(table)
     print(f"study written to {out / 'table.md'} and {out / 'study.json'}", file=sys.stderr)
 
 

@@ -1,0 +1,93 @@
+"""Study 3: the thesis's steady-sliding questions on other interfaces.
+
+The ``thesis`` preset on its own commensurate base, on self-affine bases (two Hurst
+exponents, two rms heights) and on incommensurate bases (a golden-ratio spacing, a
+rotated lattice): is the cycle of v_cm still l0/vw, does v_cm settle to steady sliding
+with minor fluctuations (thesis chapter 8), and how do μs, μk and the slip events change?
+Every run has the same seed and length; the base is lengthened so the slider stays on it.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from slipsim.analysis.summary import fmt
+from slipsim.studies.common import markdown_table, save_figures, sweep, write_outputs
+from slipsim.studies.steady import base_for
+from slipsim.studies.steady import measure as steady_measure
+
+#: The interfaces compared (label: overrides of the thesis preset); heights and lengths in l0.
+_SELF_AFFINE = ["base.kind='self_affine'", "base.short_cutoff=2.0"]
+INTERFACES = {
+    "lattice": [],
+    "self-affine H=0.5 rms=0.05": _SELF_AFFINE + ["base.hurst=0.5", "base.rms_height=0.05"],
+    "self-affine H=0.5 rms=0.2": _SELF_AFFINE + ["base.hurst=0.5", "base.rms_height=0.2"],
+    "self-affine H=0.8 rms=0.05": _SELF_AFFINE + ["base.hurst=0.8", "base.rms_height=0.05"],
+    "self-affine H=0.8 rms=0.2": _SELF_AFFINE + ["base.hurst=0.8", "base.rms_height=0.2"],
+    "incommensurate spacing=1.618": ["base.kind='incommensurate'", "base.spacing=1.6180339887"],
+    "incommensurate angle=30": ["base.kind='incommensurate'", "base.angle=30.0"],
+}
+
+COLUMNS = ["interface", "period_v_cm", "period / (l0/vw)", "v_cm_std", "v_cm_max", "mu_static",
+           "mu_kinetic", "slip_events", "global_slips", "mean_slip / l0", "fronts_resolved"]
+
+
+def measure(run) -> dict:
+    """The steady study's numbers, and the sizes of the slip events and fronts in l0."""
+    m = steady_measure(run)
+    r = m["analysis"]
+    l0, vw = float(run.derived["l0"]), float(run.derived["vw"])
+    slips = [e["mean_slip"] for e in r["slip_events"] if e["mean_slip"] is not None]
+    fronts = r["fronts"]
+    period = m["period_v_cm"]
+    return {
+        **m,
+        "hop_time": l0 / vw,
+        "period_over_hop": period / (l0 / vw) if period else None,
+        "mean_slip_l0": float(np.mean(slips)) / l0 if slips else None,
+        "slip_l0_std": float(np.std(slips)) / l0 if slips else None,
+        "event_rate": len(r["slip_events"]) / (r["window"]["end"] - r["window"]["start"]),
+        "fronts": len(fronts),
+        "fronts_resolved": sum(f["speed"] is not None for f in fronts),
+    }
+
+
+def _table(results: dict) -> str:
+    rows = []
+    for label, m in results.items():
+        rows.append([label, fmt(m["period_v_cm"], ".4g"), fmt(m["period_over_hop"], ".3g"),
+                     fmt(m["v_cm_std"], ".3g"), fmt(m["v_cm_max"], ".3g"), fmt(m["mu_static"], ".3g"),
+                     fmt(m["mu_kinetic"], ".3g"), str(m["slip_events"]), str(m["global_slips"]),
+                     fmt(m["mean_slip_l0"], ".3g"), f"{m['fronts_resolved']} of {m['fronts']}"])
+    return markdown_table(COLUMNS, rows)
+
+
+def run_study(out: Path, *, time: float, force: bool, quiet: bool) -> dict:
+    """Run, analyse and write the interfaces study into ``out``; returns its data."""
+    out.mkdir(parents=True, exist_ok=True)
+    common = [f"run.time={time}", *base_for(time)]
+    results = sweep("thesis", common, INTERFACES, out / "runs",
+                    measure, force=force, quiet=quiet, what="interface")
+    table = _table(results)
+    data = {"study": "interfaces", "time": time, "interfaces": INTERFACES, "results": results}
+    figures = _figures(out, time)
+    notes = (f"Preset `thesis`, {time:g} s per run, seed 1, the base lengthened as in the steady "
+             "study; `period / (l0/vw)` is 1 when the slider hops one base spacing l0 per cycle; "
+             "`mean_slip / l0` is the mean slip of the bottom layer per event. See "
+             "docs/studies.md for the discussion.")
+    write_outputs(out, "The thesis's questions on other interfaces", table, "", data, figures, notes)
+    return data
+
+
+def _figures(out: Path, time: float) -> list[str]:
+    from slipsim.io.reader import open_run
+
+    last = (time - 0.3, time)
+    makers = {}
+    for label in ("lattice", "self-affine H=0.8 rms=0.2", "incommensurate spacing=1.618"):
+        run = open_run(out / "runs" / label.replace("=", "_"))
+        name = label.replace(" ", "_").replace("=", "").replace(".", "")
+        makers[f"velocity_{name}"] = lambda viz, run=run: viz.velocity(run, zoom=last)
+    return save_figures(out, makers)
