@@ -60,3 +60,20 @@ def test_study_refuses_a_file_as_output(tmp_path, capsys):
     f.write_text("x")
     assert main(["study", "steady", "--out", str(f)]) == 2
     assert "--out" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_interfaces_study_runs_every_interface_and_tables_the_hop_ratio(tmp_path):
+    out = tmp_path / "interfaces"
+    assert main(["study", "interfaces", "--out", str(out), "--time", "0.4", "--quiet"]) == 0
+    data = json.loads((out / "study.json").read_text())
+    from slipsim.studies.interfaces import INTERFACES
+
+    assert set(data["results"]) == set(INTERFACES)
+    lattice = data["results"]["lattice"]
+    # on the thesis's own base the slider hops one base spacing per cycle (docs/studies.md)
+    assert lattice["period_over_hop"] == pytest.approx(1.0, abs=0.02)
+    table = (out / "table.md").read_text()
+    assert all(f"| {label} |" in table for label in INTERFACES)
+    for m in data["results"].values():
+        assert m["fronts_resolved"] <= m["fronts"]
