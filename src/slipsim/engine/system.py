@@ -1,7 +1,8 @@
 """Build the arrays the kernels work on from a configuration (geometry, base, state).
 
 Placement (thesis §5.2, docs/model.md): the bottom layer rests at height l0 (plus
-an optional drop height) above the base plane, the trailing face at x = l0, the
+an optional drop height) above the base plane (on the other kinds of base, above the
+highest base particle within l0 of its footprint), the trailing face at x = l0, the
 slider inset 2·l0 from the base's y = 0 edge.
 """
 from __future__ import annotations
@@ -12,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.base import CellGrid, make_base
+from ..model.base import CellGrid, base_of, highest_near
 from ..model.lattice import (
     NN_OFFSETS,
     NNN_OFFSETS,
@@ -44,9 +45,10 @@ KERNEL_INPUTS = tuple(inspect.signature(advance.py_func).parameters)[4:]
 BROKEN_CAPACITY = 64
 
 
-def junction_capacity(adhesion: float) -> int:
-    """Junctions one bottom particle can hold: base sites within reach A·l0, with margin."""
-    return int(math.pi * (adhesion + 1.0) ** 2) + 8
+def junction_capacity(adhesion: float, spacing: float = 1.0) -> int:
+    """Junctions one bottom particle can hold: sites of a base grid of spacing s·l0 within
+    its reach A·l0, with a margin of one spacing (the disc's rim, the roughness) and 8."""
+    return int(math.pi * (adhesion / spacing + 1.0) ** 2) + 8
 
 
 def junction_table(nb: int, capacity: int, columns: int = len(JUNCTION_COLUMNS)) -> JunctionTable:
@@ -142,13 +144,16 @@ def build_system(cfg, d, rng: np.random.Generator) -> System:
     """Lattice, base and initial state for configuration ``cfg`` with derived values ``d``."""
     nx, ny, nz, l0 = d.nx, d.ny, d.nz, d.l0
     n, nb = nx * ny * nz, nx * ny
-    origin = (l0, 2.0 * l0, l0 + cfg.slider.drop_height)
-    initial = slider_positions(nx, ny, nz, l0, origin)
     base_on = bool(cfg.base.enabled)
-    if base_on:
-        base = make_base(d.base_nx, d.base_ny, l0, cfg.base.roughness, cfg.base.distribution, rng)
-    else:
-        base = np.zeros((0, 3))
+    base = base_of(cfg.base, l0, rng) if base_on else np.zeros((0, 3))
+    x0, y0 = l0, 2.0 * l0
+    # the bottom layer at l0 above the base plane; on a base of another kind, above its
+    # highest particle within l0 (where junctions form) of the footprint: none starts joined
+    floor = 0.0
+    if base_on and cfg.base.kind != "lattice":
+        floor = highest_near(base, x0, x0 + (nx - 1) * l0, y0, y0 + (ny - 1) * l0, l0)
+        floor = floor if np.isfinite(floor) else 0.0
+    initial = slider_positions(nx, ny, nz, l0, (x0, y0, floor + l0 + cfg.slider.drop_height))
     on_face = trailing_face(initial, l0)
     x_w0 = float(initial[on_face, 0].min()) - cfg.piston.gap
 
@@ -157,7 +162,11 @@ def build_system(cfg, d, rng: np.random.Generator) -> System:
     margin = 10.0 * max(nx, ny, nz) * l0
     lo = pts.min(axis=0) - margin
     hi = pts.max(axis=0) + margin
-    z_lo = -2.0 * l0 if base_on else lo[2]
+    # below the base: 2 l0 under its plane (lattice) or its lowest particle
+    if base_on:
+        z_lo = -2.0 * l0 if cfg.base.kind == "lattice" else float(base[:, 2].min()) - 2.0 * l0
+    else:
+        z_lo = lo[2]
 
     offsets = np.array(NN_OFFSETS + NNN_OFFSETS, dtype=np.int64)
     flat = offsets @ np.array([1, nx, nx * ny])
@@ -181,7 +190,8 @@ def build_system(cfg, d, rng: np.random.Generator) -> System:
                         f_critical=np.inf if f_critical is None else float(f_critical),
                         irreversible=bool(cfg.contact.irreversible)),
         pos=pos, vel=np.zeros_like(pos),
-        table=junction_table(nb, junction_capacity(cfg.contact.adhesion)),
+        table=junction_table(nb, junction_capacity(cfg.contact.adhesion,
+                                                   cfg.base.spacing or 1.0)),
         contacts=Contacts(
             broken=np.full((nb, BROKEN_CAPACITY if cfg.contact.irreversible else 1), -1,
                            dtype=np.int64),

@@ -18,7 +18,7 @@ if TYPE_CHECKING:
     from slipsim.model.parameters import SimulationConfig
 
 __all__ = ["Derived", "derive", "calibration_warnings", "rayleigh_speed", "stability_problem",
-           "required_base_length", "check_derived"]
+           "required_base_length", "check_derived", "base_counts"]
 
 
 #: Memory a particle needs at the least (state arrays, neighbour and junction tables, output
@@ -69,9 +69,11 @@ class Derived:
     nz: int = _unit("1", "slider.nz")
     n_slider: int = _unit("1", "slider.nx, slider.ny, slider.nz")
     n_bottom: int = _unit("1", "slider.nx, slider.ny")
-    base_nx: int = _unit("1", "base.length")
-    base_ny: int = _unit("1", "base.width")
-    n_base: int = _unit("1", "base.length, base.width")
+    #: base particles along x and y (lattice, self-affine grid; the rotated lattice: the
+    #: span of its row index i and its number of rows j) and in all
+    base_nx: int = _unit("1", "base.length, base.spacing, base.angle")
+    base_ny: int = _unit("1", "base.width, base.spacing, base.angle")
+    n_base: int = _unit("1", "base.length, base.width, base.spacing, base.angle")
     steps: int = _unit("1", "run.steps / run.time")
     settle_steps: int = _unit("1", "run.settle_time")
     mass_total: float = _unit("kg", "material.particle_mass, slider.nx, slider.ny, slider.nz")
@@ -146,7 +148,7 @@ def derive(cfg: "SimulationConfig") -> Derived:
     compression = nz * m0 * g / (kb * l0)
     gravity_max = 0.1 * kb * l0 / (nz * m0)
 
-    base_nx, base_ny = (cfg.base.length, cfg.base.width) if cfg.base.enabled else (0, 0)
+    base_nx, base_ny, n_base = base_counts(cfg.base) if cfg.base.enabled else (0, 0, 0)
     steps = cfg.run.steps if cfg.run.steps is not None else round(cfg.run.time / dt)
     n_slider = nx * ny * nz
     mass_total = n_slider * m0
@@ -163,12 +165,38 @@ def derive(cfg: "SimulationConfig") -> Derived:
         c_L=l0 * math.sqrt((k1 + 2.0 * k2) / m0), c_T=l0 * math.sqrt(k2 / m0),
         c_R=rayleigh_speed(k1, k2, l0, m0),
         nx=nx, ny=ny, nz=nz, n_slider=n_slider, n_bottom=nx * ny,
-        base_nx=base_nx, base_ny=base_ny, n_base=base_nx * base_ny,
+        base_nx=base_nx, base_ny=base_ny, n_base=n_base,
         steps=steps, settle_steps=round(cfg.run.settle_time / dt),
         mass_total=mass_total, weight=weight, normal_load=weight,
         piston_start=cfg.run.settle_time if cfg.piston.enabled else 0.0,
         run_time=steps * dt,
     )
+
+
+#: Rows of a rotated base lattice counted at most (each is counted in Python).
+MAX_BASE_ROWS = 10**6
+
+
+def base_counts(b) -> tuple[int, int, int]:
+    """(base_nx, base_ny, n_base) of the resolved ``cfg.base``: exactly the particles
+    model/base.py builds."""
+    if b.kind == "lattice":
+        return b.length, b.width, b.length * b.width
+    # NumPy-free, but its module imports NumPy: only for these kinds
+    from slipsim.model.base import grid_count, rotated_rows
+
+    if b.kind == "self_affine":
+        nx, ny = grid_count(b.length, b.spacing), grid_count(b.width, b.spacing)
+        return nx, ny, nx * ny
+    if (b.length + b.width) / b.spacing > MAX_BASE_ROWS:
+        raise ConfigError(f"base.length, base.width, base.spacing: an incommensurate base must "
+                          f"span at most {MAX_BASE_ROWS} spacings (got "
+                          f"{(b.length + b.width) / b.spacing:.4g})")
+    rows = rotated_rows(b.length, b.width, b.spacing, b.angle)
+    if not rows:
+        return 0, 0, 0
+    nx = max(hi for _, _, hi in rows) - min(lo for _, lo, _ in rows)
+    return nx, len(rows), sum(hi - lo for _, lo, hi in rows)
 
 
 def stability_problem(d: Derived) -> str | None:
@@ -255,7 +283,7 @@ def required_base_length(cfg: "SimulationConfig", d: Derived) -> int:
     """The smallest ``base.length`` on which the piston does not push the slider's leading
     edge past the end of the base before the run ends."""
     # the leading column starts x = nx*l0 from the base's first particle and loses its
-    # support half a spacing beyond the last one (x = (base_nx - 1)*l0)
+    # support half a spacing beyond the last one (x = (base.length - 1)*l0)
     return math.ceil(d.nx + 0.5 + d.vw * max(d.run_time - d.piston_start, 0.0) / d.l0)
 
 
@@ -289,23 +317,24 @@ def calibration_warnings(cfg: "SimulationConfig", d: Derived) -> list[str]:
             f"material.youngs_modulus = {d.E0:.3g} Pa < 1e8 Pa: the block deforms "
             "instead of sliding as a whole (thesis §6.1)"
         )
-    if base_on and d.base_nx < 3 * d.nx:
+    length, width = cfg.base.length, cfg.base.width  # the base's extent, in l0
+    if base_on and length < 3 * d.nx:
         w.append(
-            f"base.length = {d.base_nx} < 3*nx = {3 * d.nx}: the slider may run off "
+            f"base.length = {length} < 3*nx = {3 * d.nx}: the slider may run off "
             "the base (thesis §6.7)"
         )
     if base_on and piston_on and d.vw > 0:
         need = required_base_length(cfg, d)
-        if d.base_nx < need:
-            t_off = d.piston_start + (d.base_nx - 0.5 - d.nx) * d.l0 / d.vw
+        if length < need:
+            t_off = d.piston_start + (length - 0.5 - d.nx) * d.l0 / d.vw
             w.append(
-                f"base.length = {d.base_nx}: the piston pushes the slider's leading edge past "
+                f"base.length = {length}: the piston pushes the slider's leading edge past "
                 f"the end of the base at t = {t_off:.3g} s, before the run ends; the run "
                 f"needs base.length >= {need}"
             )
-    if base_on and d.base_ny <= d.ny:
+    if base_on and width <= d.ny:
         w.append(
-            f"base.width = {d.base_ny} ≤ ny = {d.ny}: the base should be wider than "
+            f"base.width = {width} ≤ ny = {d.ny}: the base should be wider than "
             "the slider (thesis §6.7)"
         )
     unstable = stability_problem(d)

@@ -34,7 +34,8 @@ PRESETS = ("thesis", "onset")
 
 # Pairs of keys of which at most one may be given.  An override of one member
 # drops the other from the loaded file, so `--set run.steps=100` works on a
-# preset that gives run.time.
+# preset that gives run.time (and `--set base.kind=...` drops the file's keys of
+# other kinds of base, see _set_key).
 _EXCLUSIVE = {
     ("material", "l0"): ("material", "density"),
     ("material", "density"): ("material", "l0"),
@@ -100,12 +101,45 @@ class DampingConfig(_Section):
         return self
 
 
+#: The keys of each kind of base besides enabled, kind, length and width, with their defaults
+#: (None: filled in by SimulationConfig from the base's size).  A key of another kind is refused.
+BASE_KEYS = {
+    "lattice": {"roughness": 0.05, "distribution": "uniform"},
+    "self_affine": {"spacing": 1.0, "hurst": 0.8, "rms_height": 0.5, "short_cutoff": None,
+                    "long_cutoff": None},
+    "incommensurate": {"spacing": (1.0 + 5.0 ** 0.5) / 2.0, "angle": 0.0, "roughness": 0.05,
+                       "distribution": "uniform"},
+}
+
+
 class BaseConfig(_Section):
     enabled: bool = True
-    roughness: float = Field(0.05, ge=0, le=0.5)
-    distribution: Literal["uniform", "gaussian"] = "uniform"
+    kind: Literal["lattice", "self_affine", "incommensurate"] = "lattice"
+    # every key below but length and width belongs to some kinds (BASE_KEYS): None unless the
+    # kind uses it, then its default
+    roughness: float | None = Field(None, ge=0, le=0.5)
+    distribution: Literal["uniform", "gaussian"] | None = None
     length: int | None = Field(None, ge=1)  # default 5*nx, filled in by SimulationConfig
     width: int | None = Field(None, ge=1)  # default ny + 4, filled in by SimulationConfig
+    spacing: float | None = Field(None, gt=0)
+    hurst: float | None = Field(None, ge=0, le=1)
+    rms_height: float | None = Field(None, gt=0)
+    short_cutoff: float | None = Field(None, gt=0)  # default 2*spacing (the grid's Nyquist)
+    long_cutoff: float | None = Field(None, gt=0)  # default min(length, width)
+    angle: float | None = Field(None, ge=-45, le=45)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _keys_of_the_kind(cls, data: Any) -> Any:
+        if not isinstance(data, dict) or data.get("kind", "lattice") not in BASE_KEYS:
+            return data  # let pydantic report the type or the unknown kind
+        kind = data.get("kind", "lattice")
+        for key, value in data.items():
+            users = [k for k, keys in BASE_KEYS.items() if key in keys]
+            if value is not None and users and kind not in users:
+                raise ValueError(f"base.{key}: used only by base.kind = "
+                                 f"{' or '.join(repr(u) for u in users)} (got base.kind = {kind!r})")
+        return {**{k: v for k, v in BASE_KEYS[kind].items() if v is not None}, **data}
 
 
 class ContactConfig(_Section):
@@ -187,8 +221,28 @@ class SimulationConfig(_Section):
             raise ValueError(f"base.length: must be ≥ slider.nx = {s.nx} (got {b.length})")
         if b.enabled and b.width < s.ny:
             raise ValueError(f"base.width: must be ≥ slider.ny = {s.ny} (got {b.width})")
+        if b.kind == "self_affine":
+            _self_affine_cutoffs(b)
 
         return self
+
+
+def _self_affine_cutoffs(b: BaseConfig) -> None:
+    """Fill in and check the cut-offs: the grid's Nyquist ≤ short < long ≤ the base's extent."""
+    extent = min(b.length, b.width)
+    if b.short_cutoff is None:
+        _fill(b, "short_cutoff", 2.0 * b.spacing)
+    if b.long_cutoff is None:
+        _fill(b, "long_cutoff", float(extent))
+    if b.long_cutoff > extent:
+        raise ValueError(f"base.long_cutoff: must be ≤ the base's extent min(base.length, "
+                         f"base.width) = {extent} (got {b.long_cutoff:g})")
+    if b.short_cutoff < 2.0 * b.spacing:
+        raise ValueError(f"base.short_cutoff: must be ≥ 2·base.spacing = {2.0 * b.spacing:g}, "
+                         f"the grid's shortest wavelength (got {b.short_cutoff:g})")
+    if b.short_cutoff >= b.long_cutoff:
+        raise ValueError(f"base.short_cutoff: must be < base.long_cutoff = {b.long_cutoff:g} "
+                         f"(got {b.short_cutoff:g})")
 
 
 # ----------------------------------------------------------------------------
@@ -289,6 +343,12 @@ def _set_key(raw: dict, parts: tuple[str, str], value: Any, item: str, set_by_ov
     other = _EXCLUSIVE.get(parts)
     if other and other not in set_by_override:
         table.pop(other[1], None)
+    if parts == ("base", "kind") and value in BASE_KEYS:
+        # another kind of base: the file's keys of other kinds go (`--set base.kind=...` on a
+        # preset that gives base.roughness), an override's stay and are refused
+        for key in [k for keys in BASE_KEYS.values() for k in keys]:
+            if key not in BASE_KEYS[value] and ("base", key) not in set_by_override:
+                table.pop(key, None)
     set_by_override.add(parts)
 
 
