@@ -41,7 +41,7 @@ def test_lattice_is_the_default_kind_and_keeps_its_keys_and_counts():
 
 def test_self_affine_defaults_follow_the_spacing_and_the_base():
     b = make_config(*SELF_AFFINE, "base.spacing=0.5").base
-    assert (b.hurst, b.rms_height, b.spacing) == (0.8, 0.5, 0.5)
+    assert (b.hurst, b.rms_height, b.spacing) == (0.8, 0.3, 0.5)
     assert (b.short_cutoff, b.long_cutoff) == (1.0, 14.0)      # 2·spacing, min(length, width)
     assert b.roughness is None and b.distribution is None
 
@@ -102,6 +102,13 @@ def test_cli_refuses_a_mistyped_kind_with_exit_2_and_one_line(capsys):
     assert len(err) == 1 and err[0].startswith("slipsim: error: base.kind: must be one of")
     assert main(["info", "thesis", "--set", "base.kind=self_affine", "--set", "base.hurst=2"]) == 2
     assert "base.hurst: must be in [0, 1]" in capsys.readouterr().err
+
+
+def test_the_self_affine_example_is_the_thesis_preset_on_the_default_self_affine_base():
+    from pathlib import Path
+
+    example = Path(__file__).resolve().parents[2] / "examples" / "self_affine.toml"
+    assert load_config(example) == load_config("thesis", ["base.kind=self_affine"])
 
 
 # ---------------------------------------------------------------- geometry

@@ -19,6 +19,7 @@ from slipsim.bench.measure import Measured, _array_bytes
 from slipsim.cli import main
 from slipsim.engine.simulation import Simulation
 from slipsim.errors import ConfigError
+from slipsim.model.parameters import load_config
 
 SRC = Path(slipsim.__file__).resolve().parents[1]
 TINY = ["--cases", "6x5x3", "--seconds", "0.05", "--json"]
@@ -138,7 +139,8 @@ def test_cache_is_cold_then_warm_and_the_cold_build_is_the_one_that_compiles(tmp
     assert cold["compile_s"] > 5.0
 
 
-@pytest.mark.parametrize("bad", ["10x10", "10x10x4,abc", "", "10x10x1"])
+@pytest.mark.parametrize("bad", ["10x10", "10x10x4,abc", "", "10x10x1", "10x10x4:selfaffine",
+                                 "10x10x4:"])
 def test_bad_cases_exit_2_with_one_line(capsys, bad):
     assert main(["bench", "--cases", bad, "--json"]) == 2
     captured = capsys.readouterr()
@@ -151,3 +153,15 @@ def test_parse_cases_reads_sizes_with_spaces_and_either_x():
     assert parse_cases("10x10x4, 40X40x16") == [(10, 10, 4), (40, 40, 16)]
     with pytest.raises(ConfigError):
         parse_cases("10x10x4,")
+
+
+def test_a_case_may_name_a_kind_of_base_and_keeps_the_case_keys(capsys):
+    assert parse_cases("40x40x16:self_affine, 6x5x3 : incommensurate") == [
+        (40, 40, 16, "self_affine"), (6, 5, 3, "incommensurate")]
+    cfg = case_config((6, 5, 3, "self_affine"))
+    assert cfg.base.kind == "self_affine" and cfg.base.hurst == 0.8
+    assert case_config((6, 5, 3)).base == load_config("thesis", ["slider.nx=6", "slider.ny=5"]).base
+    assert main(["bench", "--cases", "6x5x3:self_affine", "--seconds", "0.05", "--json"]) == 0
+    (case,) = json.loads(capsys.readouterr().out)["cases"]
+    assert case.keys() == CASE_KEYS
+    assert case["case"] == "6x5x3:self_affine" and (case["nx"], case["ny"], case["nz"]) == (6, 5, 3)

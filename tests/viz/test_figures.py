@@ -133,7 +133,8 @@ def test_slipsim_plot_writes_every_figure_type(run, run_dir, tmp_path, capsys):
     t_snap = run.snapshots.time.values[np.abs(run.snapshots.time.values - 0.009).argmin()]
     assert names == sorted(["velocity.png", "forces.png", "position.png", "energies.png",
                             "contacts.png", f"system_t{t_field:.6f}.png", "displacement.png",
-                            "normal-force.png", "spacetime.png", f"snapshot_speed_t{t_snap:.6f}.png"])
+                            "normal-force.png", "spacetime.png", f"snapshot_speed_t{t_snap:.6f}.png",
+                            "base.png"])
     for p in out.iterdir():
         assert pixel_std(p) > MIN_PIXEL_STD, p.name
     assert capsys.readouterr().out.count("\n") == len(names)

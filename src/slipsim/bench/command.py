@@ -82,7 +82,9 @@ def run(args: argparse.Namespace) -> int:
             for t in (1, 2):
                 if main.sim.threads != t:
                     extra[t] = Measured(case_config(case, t), seconds)
-        do_lammps = peer is not None and (args.lammps_all or main.n < LAMMPS_LIMIT)
+        # the peer builds the lattice base only
+        do_lammps = (peer is not None and len(case) == 3
+                     and (args.lammps_all or main.n < LAMMPS_LIMIT))
         lammps: dict[str, dict] = {}
         for r in range(REPEATS):
             main.measure()

@@ -65,7 +65,7 @@ def _fmt_int(v: float) -> str:
     return f"{v:,.0f}"
 
 
-_CASE_COLUMNS = [("case", 12, "<"), ("particles", 10, ">"), ("threads", 7, ">"),
+_CASE_COLUMNS = [("case", 20, "<"), ("particles", 10, ">"), ("threads", 7, ">"),
                  ("Mpart-steps/s", 13, ">"), ("runs min-max", 12, ">"),
                  ("build s", 7, ">"), ("state B/p", 9, ">"), ("peak RSS B/p", 12, ">"),
                  ("output %", 8, ">")]

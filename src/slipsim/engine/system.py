@@ -17,6 +17,7 @@ from ..model.base import CellGrid, base_of, highest_near
 from ..model.lattice import (
     NN_OFFSETS,
     NNN_OFFSETS,
+    SLIDER_OFFSET,
     SQRT2,
     lattice_indices,
     slider_positions,
@@ -146,7 +147,7 @@ def build_system(cfg, d, rng: np.random.Generator) -> System:
     n, nb = nx * ny * nz, nx * ny
     base_on = bool(cfg.base.enabled)
     base = base_of(cfg.base, l0, rng) if base_on else np.zeros((0, 3))
-    x0, y0 = l0, 2.0 * l0
+    x0, y0 = SLIDER_OFFSET[0] * l0, SLIDER_OFFSET[1] * l0
     # the bottom layer at l0 above the base plane; on a base of another kind, above its
     # highest particle within l0 (where junctions form) of the footprint: none starts joined
     floor = 0.0

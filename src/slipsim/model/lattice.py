@@ -12,6 +12,10 @@ import math
 
 import numpy as np
 
+#: Where the slider's first particle starts over the base's origin, (x, y) in l0: the trailing
+#: face at x = l0, the slider inset 2·l0 from the base's y = 0 edge (engine/system.py).
+SLIDER_OFFSET = (1.0, 2.0)
+
 #: Nearest-neighbour offsets (dx, dy, dz), all six.
 NN_OFFSETS = ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1))
 #: Face-diagonal next-nearest offsets, all twelve.

@@ -105,7 +105,7 @@ class DampingConfig(_Section):
 #: (None: filled in by SimulationConfig from the base's size).  A key of another kind is refused.
 BASE_KEYS = {
     "lattice": {"roughness": 0.05, "distribution": "uniform"},
-    "self_affine": {"spacing": 1.0, "hurst": 0.8, "rms_height": 0.5, "short_cutoff": None,
+    "self_affine": {"spacing": 1.0, "hurst": 0.8, "rms_height": 0.3, "short_cutoff": None,
                     "long_cutoff": None},
     "incommensurate": {"spacing": (1.0 + 5.0 ** 0.5) / 2.0, "angle": 0.0, "roughness": 0.05,
                        "distribution": "uniform"},

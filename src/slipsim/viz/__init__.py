@@ -13,7 +13,8 @@ is imported only when something is drawn (Agg canvas, no pyplot state)::
 Time series (:mod:`~slipsim.viz.timeseries`): ``velocity``, ``forces``, ``position``,
 ``energies``, ``contacts``.  Bottom-layer maps (:mod:`~slipsim.viz.fields`): ``system_at``,
 ``displacement_profiles``, ``normal_force``.  ``spacetime`` (:mod:`~slipsim.viz.spacetime_diagram`),
-``snapshot`` (3-D, :mod:`~slipsim.viz.snapshot3d`), ``export_vtk``
+``snapshot`` (3-D, :mod:`~slipsim.viz.snapshot3d`), ``base_map`` (the base's heights,
+:mod:`~slipsim.viz.base_height`), ``export_vtk``
 (:mod:`~slipsim.viz.vtk`), ``animate`` (:mod:`~slipsim.viz.animation`), ``report``
 (:mod:`~slipsim.viz.html_report`), ``save`` (:mod:`~slipsim.viz.style`).  Each module's
 docstring lists its functions' options.
@@ -27,7 +28,7 @@ _API = {
     "snapshot": "snapshot3d", "spacetime": "spacetime_diagram",
     "system_at": "fields", "displacement_profiles": "fields", "normal_force": "fields",
     "velocity": "timeseries", "forces": "timeseries", "position": "timeseries",
-    "energies": "timeseries", "contacts": "timeseries",
+    "energies": "timeseries", "contacts": "timeseries", "base_map": "base_height",
 }
 __all__ = sorted(_API)
 

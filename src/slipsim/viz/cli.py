@@ -17,7 +17,7 @@ from slipsim.errors import ConfigError
 DPI = (10, 1200)
 #: ``slipsim plot --figure`` names, in the order they are drawn by default.
 FIGURES = ("velocity", "forces", "position", "energies", "contacts", "system", "displacement",
-           "normal-force", "spacetime", "snapshot")
+           "normal-force", "spacetime", "snapshot", "base")
 
 
 def _progress(what, total, quiet):
@@ -123,6 +123,8 @@ def _draw(name, run, args, w, zoom):
                 for i in idx]
     if name == "velocity":
         return [(name, viz.velocity(run, w, zoom))]
+    if name == "base":
+        return [(name, viz.base_map(run))]
     draw = {"forces": viz.forces, "position": viz.position, "energies": viz.energies,
             "contacts": viz.contacts, "displacement": viz.displacement_profiles,
             "normal-force": viz.normal_force}.get(name)

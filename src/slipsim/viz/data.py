@@ -52,7 +52,10 @@ def require_frames(run, kind: str, at_least: int = 1) -> None:
 
 
 def needs(run, figure: str) -> str | None:
-    """Why ``figure`` (a key of :data:`NEEDS`) cannot be drawn from ``run``; None if it can."""
+    """Why ``figure`` (a key of :data:`NEEDS` or ``base``) cannot be drawn from ``run``; None
+    if it can."""
+    if figure == "base":  # no frames: the base's positions
+        return None if len(run.base_positions) >= 3 else "run has no base (base.enabled = false)"
     return _frame_shortage(run, *NEEDS[figure])
 
 

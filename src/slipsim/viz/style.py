@@ -97,6 +97,10 @@ def parameters_line(run) -> str:
         if key in d:
             parts.append(fmt.format(d[key]))
     base = c.get("base", {})
+    if base.get("kind") == "self_affine":
+        parts.append(f"self-affine base H = {base['hurst']:g}, h_rms = {base['rms_height']:g} l0")
+    elif base.get("kind") == "incommensurate":
+        parts.append(f"base spacing {base['spacing']:.4g} l0 at {base['angle']:g}°")
     if "roughness" in base:
         parts.append(f"a = {base['roughness']:g} l0 ({base.get('distribution', 'uniform')})")
     if "damping" in c and "q" in c["damping"]:
