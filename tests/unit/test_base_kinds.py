@@ -89,6 +89,10 @@ def test_setting_the_kind_drops_the_files_keys_of_other_kinds_but_not_the_overri
     ([*SELF_AFFINE, "base.short_cutoff=1"],
      "base.short_cutoff: must be ≥ 2·base.spacing = 2, the grid's shortest wavelength (got 1)"),
     (["base.kind=incommensurate", "base.angle=60"], "base.angle: must be in [-45, 45] (got 60)"),
+    (["base.kind=[1, 2]"],
+     "base.kind: must be one of 'lattice', 'self_affine' or 'incommensurate' (got [1, 2])"),
+    (["base.kind={steps=1}", "base.hurst=1"],
+     "base.kind: must be one of 'lattice', 'self_affine' or 'incommensurate' (got a table)"),
 ])
 def test_bad_base_keys_are_refused_naming_the_key_and_what_is_allowed(overrides, expected):
     with pytest.raises(ConfigError) as info:

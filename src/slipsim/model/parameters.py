@@ -131,9 +131,9 @@ class BaseConfig(_Section):
     @model_validator(mode="before")
     @classmethod
     def _keys_of_the_kind(cls, data: Any) -> Any:
-        if not isinstance(data, dict) or data.get("kind", "lattice") not in BASE_KEYS:
+        kind = data.get("kind", "lattice") if isinstance(data, dict) else None
+        if not isinstance(kind, str) or kind not in BASE_KEYS:
             return data  # let pydantic report the type or the unknown kind
-        kind = data.get("kind", "lattice")
         for key, value in data.items():
             users = [k for k, keys in BASE_KEYS.items() if key in keys]
             if value is not None and users and kind not in users:
@@ -343,7 +343,7 @@ def _set_key(raw: dict, parts: tuple[str, str], value: Any, item: str, set_by_ov
     other = _EXCLUSIVE.get(parts)
     if other and other not in set_by_override:
         table.pop(other[1], None)
-    if parts == ("base", "kind") and value in BASE_KEYS:
+    if parts == ("base", "kind") and isinstance(value, str) and value in BASE_KEYS:
         # another kind of base: the file's keys of other kinds go (`--set base.kind=...` on a
         # preset that gives base.roughness), an override's stay and are refused
         for key in [k for keys in BASE_KEYS.values() for k in keys]:

@@ -11,9 +11,8 @@ import numpy as np
 
 from slipsim.errors import ConfigError
 from slipsim.model.lattice import SLIDER_OFFSET
+from slipsim.viz.fields import MM
 from slipsim.viz.style import SEQUENTIAL, caption, label, new_figure, styled
-
-MM = 1e3
 
 
 def _outline(ax, xy, **style):
