@@ -28,7 +28,9 @@ def base_map(run):
         raise ConfigError("base: the run has no base to draw (base.enabled = false)")
     l0 = float(run.derived["l0"])
     nx, ny, _ = run.shape
-    fig = new_figure(8.0, 4.2)
+    span = np.ptp(base[:, :2], axis=0)
+    # the map keeps its aspect: a figure about as tall as the map, between 3 and 8 inches
+    fig = new_figure(8.0, float(np.clip(1.8 + 6.0 * span[1] / max(span[0], 1e-300), 3.0, 8.0)))
     ax = fig.subplots()
     x, y, z = base[:, 0] * MM, base[:, 1] * MM, base[:, 2] / l0
     im = ax.tripcolor(x, y, z, shading="gouraud", cmap=SEQUENTIAL)
