@@ -19,15 +19,20 @@ from slipsim.studies.steady import base_for
 from slipsim.studies.steady import measure as steady_measure
 
 #: The interfaces compared (label: overrides of the thesis preset); heights and lengths in l0.
-_SELF_AFFINE = ["base.kind='self_affine'", "base.short_cutoff=2.0"]
+#: The self-affine heights sit on a square grid: of spacing l0 (commensurate with the slider,
+#: like the thesis's base) for the four (H, rms) pairs, then on a denser and on an
+#: incommensurate grid, to tell the heights' effect from the grid's.
+_SELF_AFFINE = ["base.kind='self_affine'"]
 INTERFACES = {
     "lattice": [],
-    "self-affine H=0.5 rms=0.05": _SELF_AFFINE + ["base.hurst=0.5", "base.rms_height=0.05"],
-    "self-affine H=0.5 rms=0.2": _SELF_AFFINE + ["base.hurst=0.5", "base.rms_height=0.2"],
-    "self-affine H=0.8 rms=0.05": _SELF_AFFINE + ["base.hurst=0.8", "base.rms_height=0.05"],
-    "self-affine H=0.8 rms=0.2": _SELF_AFFINE + ["base.hurst=0.8", "base.rms_height=0.2"],
+    **{f"self-affine H={h} rms={rms}": _SELF_AFFINE + [f"base.hurst={h}", f"base.rms_height={rms}"]
+       for h in (0.5, 0.8) for rms in (0.05, 0.2)},
+    "self-affine H=0.8 rms=0.2 spacing=0.5": _SELF_AFFINE + [
+        "base.hurst=0.8", "base.rms_height=0.2", "base.spacing=0.5"],
+    "self-affine H=0.8 rms=0.2 spacing=1.618": _SELF_AFFINE + [
+        "base.hurst=0.8", "base.rms_height=0.2", "base.spacing=1.6180339887"],
     "incommensurate spacing=1.618": ["base.kind='incommensurate'", "base.spacing=1.6180339887"],
-    "incommensurate angle=30": ["base.kind='incommensurate'", "base.angle=30.0"],
+    "incommensurate angle=30": ["base.kind='incommensurate'", "base.spacing=1.0", "base.angle=30.0"],
 }
 
 COLUMNS = ["interface", "period_v_cm", "period / (l0/vw)", "v_cm_std", "v_cm_max", "mu_static",
