@@ -43,7 +43,8 @@ SERIES = dict(
     ]
 )
 
-#: Bottom-layer fields, recorded every ``output.field_every`` steps, shaped (ny, nx) [+ (3,)].
+#: Bottom-layer fields, recorded every ``output.field_every`` steps (and every
+#: ``output.field_every_slipping`` steps while the interface slips), shaped (ny, nx) [+ (3,)].
 FIELDS = dict(
     [
         _q("speed", "m/s", False, "|v| of each bottom particle (the thesis's velocity field)"),
@@ -58,6 +59,9 @@ FIELDS = dict(
         _q("displacement", "m", True, "displacement since the previous frame"),
     ]
 )
+
+#: The fields taken over an interval: since the previous recorded field frame.
+INTERVAL_FIELDS = ("dissipation", "displacement")
 
 #: Per-particle snapshots, recorded every ``output.snapshot_every`` steps.
 SNAPSHOT = dict(

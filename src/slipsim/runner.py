@@ -121,13 +121,16 @@ class _FirstFrame:
 
 def h5md_writer(sim, out, **schedule):
     """The H5MD writer of ``sim`` into directory ``out``; ``schedule`` overrides
-    ``series_every``/``field_every``/``snapshot_every`` of the configuration."""
+    ``series_every``/``field_every``/``snapshot_every``/``slip`` of the configuration."""
     from .io.h5md import H5MDWriter
+    from .io.reporters import SlipTrigger
     from .model.parameters import config_to_dict, config_to_toml
 
     cfg, o = sim.config, sim.config.output
+    slip = SlipTrigger(o.field_every_slipping, sim.derived.slip_trigger, o.slip_lookback)
     every = {"series_every": o.series_every, "field_every": o.field_every,
-             "snapshot_every": o.snapshot_every, **schedule}
+             "snapshot_every": o.snapshot_every,
+             "slip": slip if o.field_every_slipping and o.field_every else None, **schedule}
     return H5MDWriter(
         out, config_toml=config_to_toml(cfg), config_json=json.dumps(config_to_dict(cfg)),
         derived=sim.derived.as_dict(), seed=cfg.seed, version=__version__,

@@ -190,7 +190,7 @@ class Measured:
             with tempfile.TemporaryDirectory(prefix="slipsim-bench-") as tmp:
                 writer = TimedReporter(h5md_writer(
                     sim, tmp, series_every=only["series"], field_every=only["fields"],
-                    snapshot_every=only["snapshots"]))
+                    snapshot_every=only["snapshots"], slip=None))
                 try:
                     sim.run(steps=sim.step + frames + 1, reporters=[writer])
                 finally:

@@ -87,15 +87,32 @@ class SystemFrame:
         self.time = step * sim.derived.dt
         s, b = sim.system, step % 2
         self._buffer = b
-        half = s.lattice(s.vel, b)                                              # v(t − dt/2)
+        # views only: a reporter that looks at the bottom layer (the slip trigger, every
+        # few steps) pays for nothing else; the arrays below are computed on first use
+        self._half = s.lattice(s.vel, b)                                        # v(t − dt/2)
+        self._ahead = s.lattice(s.vel, 1 - b)                                   # v(t + dt/2)
         self._pos = s.lattice(s.pos, b)                                         # x(t)
-        ahead = s.lattice(s.vel, 1 - b)                                         # v(t + dt/2)
-        self._vel = 0.5 * (half + ahead)                                        # v(t)
+
+    @cached_property
+    def _vel(self) -> np.ndarray:
+        return 0.5 * (self._half + self._ahead)                                 # v(t)
+
+    @cached_property
+    def _bottom_vel(self) -> np.ndarray:
+        """v(t) of the bottom layer (3, ny, nx), the same values as ``_vel[:, 0]``."""
+        return 0.5 * (self._half[:, 0] + self._ahead[:, 0])
+
+    @cached_property
+    def _force(self) -> np.ndarray:
         # the kick of step t applied the total force: F(t) = m0 (v(t + dt/2) − v(t − dt/2)) / dt
-        self._force = (ahead - half) * (sim.derived.m0 / sim.derived.dt)
+        d = self._sim.derived
+        return (self._ahead - self._half) * (d.m0 / d.dt)
+
+    @cached_property
+    def _contact(self) -> np.ndarray:
         # the junction damping was applied with v(t − dt/2): report the force as applied
-        c = s.contacts
-        self._contact = c.force - c.damping * half[:, 0].reshape(3, -1)
+        c = self._sim.system.contacts
+        return c.force - c.damping * self._half[:, 0].reshape(3, -1)
 
     def positions(self) -> np.ndarray:
         return self._pos.reshape(3, -1).T.copy()
@@ -149,7 +166,7 @@ class SystemFrame:
         sim, s = self._sim, self._sim.system
         nx, ny, _ = s.shape
         bottom = self._pos[:, 0]
-        v = np.moveaxis(self._vel[:, 0], 0, -1)
+        v = np.moveaxis(self._bottom_vel, 0, -1)
         force = self._contact
         fields = {
             "speed": np.sqrt((v * v).sum(axis=-1)),

@@ -68,8 +68,8 @@ import numpy as np
 
 from slipsim.errors import NO_SPACE, DiskFull
 from slipsim.io.files import default_mode, write_text
-from slipsim.io.reporters import Frame, Periodic
-from slipsim.observables import FIELDS, SERIES, SNAPSHOT
+from slipsim.io.reporters import Frame, Periodic, SlipTrigger
+from slipsim.observables import FIELDS, INTERVAL_FIELDS, SERIES, SNAPSHOT
 
 __all__ = ["H5MDWriter", "RUN_FILE", "CONFIG_FILE"]
 
@@ -279,6 +279,15 @@ class H5MDWriter:
     ``max_buffer_bytes``), on :meth:`flush` and at :meth:`close`.  The file stays readable
     if the process is killed at any moment; see the module docstring.
 
+    ``slip`` (a :class:`~slipsim.io.reporters.SlipTrigger`, or None) adds dense field frames:
+    the writer looks at every ``slip.every``-th step, and records the fields of those in
+    which the trigger fires, plus the ``slip.lookback`` frames looked at just before it
+    fired (held in memory until then, dropped when a frame is recorded without it), so the
+    field frames come at irregular times, in order, each step once.  The interval fields
+    (:data:`~slipsim.observables.INTERVAL_FIELDS`) of every recorded frame are since the
+    previous recorded one: the writer marks the interval at each frame it records, and a
+    look-back frame's is the difference of two frames' values since that same mark.
+
     ``compression`` (None, "gzip" or "lzf") applies to fields and snapshots.  Off by
     default: measured on 10^5-particle snapshots, gzip-1 + shuffle shrinks positions and
     velocities only 1.1-1.3x at ~8x the write time (lzf: 1.0-1.2x, and only h5py reads it).
@@ -301,6 +310,7 @@ class H5MDWriter:
         flush_seconds: float = 2.0,
         max_buffer_bytes: int = 256 << 20,
         compression: str | None = None,
+        slip: SlipTrigger | None = None,
     ):
         self.directory = Path(directory)
         self.path = self.directory / RUN_FILE
@@ -320,6 +330,8 @@ class H5MDWriter:
         self.max_buffer_bytes = int(max_buffer_bytes)
         self._closed = False
         self._file: h5py.File | None = None
+        self._slip = slip if slip is not None and slip.every > 0 else None
+        self._lookback: list[tuple[int, float, dict]] = []  # frames looked at, not recorded
 
         try:
             write_text(self.directory / CONFIG_FILE, config_toml)
@@ -455,7 +467,8 @@ class H5MDWriter:
 
     def next_step(self, step: int) -> int | None:
         """The smallest step >= ``step`` at which any schedule fires (None if all are off)."""
-        nexts = [n for s in self._schedules if (n := s.trigger.next_step(step)) is not None]
+        triggers = [s.trigger for s in self._schedules] + ([self._slip] if self._slip else [])
+        nexts = [n for t in triggers if (n := t.next_step(step)) is not None]
         return min(nexts) if nexts else None
 
     @property
@@ -469,7 +482,9 @@ class H5MDWriter:
         step, t = int(frame.step), float(frame.time)
         if self._series.wants(step, final):
             self._series.append(step, t, frame.series())
-        if self._fields.wants(step, final):
+        if self._slip is not None:
+            self._slipping_fields(frame, step, t, final)
+        elif self._fields.wants(step, final):
             self._fields.append(step, t, frame.fields())
         if self._snaps.wants(step, final):
             self._snaps.append(step, t, {"position": frame.positions(), "velocity": frame.velocities(),
@@ -482,9 +497,40 @@ class H5MDWriter:
         ):
             self.flush()
 
+    def _slipping_fields(self, frame: Frame, step: int, t: float, final: bool) -> None:
+        """The field schedule with dense frames (see the class docstring)."""
+        fields, slip, held = self._fields, self._slip, self._lookback
+        if step <= fields.last_step:
+            return
+        looked = slip.looks_at(step)
+        if looked and slip.fires(frame):
+            previous = None
+            for row in held:  # all since the same mark: consecutive differences
+                fields.append(*self._since(row, previous))
+                previous = row
+            fields.append(*self._since((step, t, frame.fields()), previous))
+        elif final or fields.trigger(step):
+            fields.append(step, t, frame.fields())
+        elif looked and slip.lookback:
+            held.append((step, t, frame.fields()))
+            del held[:-slip.lookback]
+            return
+        else:
+            return
+        held.clear()  # a frame was recorded: what was held before it is never needed
+
+    @staticmethod
+    def _since(row, previous):
+        """``row`` (step, time, fields) with its interval fields since the ``previous`` row
+        (None: since the mark, as they are)."""
+        if previous is None:
+            return row
+        step, t, values = row
+        return step, t, {**values, **{n: values[n] - previous[2][n] for n in INTERVAL_FIELDS}}
+
     def marks_interval(self, step: int) -> bool:
-        """Each field frame ends an interval: its ``dissipation`` and ``displacement`` are
-        since the previous field frame (or the start)."""
+        """Each recorded field frame ends an interval: its ``dissipation`` and
+        ``displacement`` are since the previous recorded field frame (or the start)."""
         return self._fields.last_step == step
 
     def _reserve(self) -> None:

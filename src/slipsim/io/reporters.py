@@ -29,6 +29,32 @@ class Periodic:
         return -(-step // self.every) * self.every
 
 
+@dataclass(frozen=True)
+class SlipTrigger:
+    """Trigger for dense frames while the interface slips.
+
+    It is looked at every ``every`` steps (:meth:`next_step`, never when ``every`` is 0) and
+    fires on a frame in which some bottom-layer particle has ``|v_x| > threshold`` (m/s).
+    ``lookback`` is how many of the frames looked at just before it fired a writer keeps in
+    memory, to record the nucleation too (see :class:`slipsim.io.h5md.H5MDWriter`).
+    """
+
+    every: int
+    threshold: float
+    lookback: int = 0
+
+    def next_step(self, step: int) -> int | None:
+        """The first step >= ``step`` at which the trigger is looked at."""
+        return Periodic(self.every).next_step(step)
+
+    def looks_at(self, step: int) -> bool:
+        return Periodic(self.every)(step)
+
+    def fires(self, frame: "Frame") -> bool:
+        """Whether the interface slips in ``frame`` (any bottom |v_x| above the threshold)."""
+        return bool(np.abs(frame.fields()["velocity"][..., 0]).max() > self.threshold)
+
+
 @runtime_checkable
 class Frame(Protocol):
     """The observed system at one step (all arrays read-only, SI units).

@@ -82,6 +82,8 @@ class Derived:
     piston_start: float = _unit("s", "run.settle_time")
     #: simulated time of the whole run, steps × dt
     run_time: float = _unit("s", "run.steps / run.time")
+    #: bottom-layer |v_x| above which fields are recorded densely (output.field_every_slipping)
+    slip_trigger: float = _unit("m/s", "output.slip_trigger (default 2·piston.velocity)")
 
     units: ClassVar[dict[str, str]]
 
@@ -168,6 +170,8 @@ def derive(cfg: "SimulationConfig") -> Derived:
         mass_total=mass_total, weight=weight, normal_load=weight,
         piston_start=cfg.run.settle_time if cfg.piston.enabled else 0.0,
         run_time=steps * dt,
+        slip_trigger=cfg.output.slip_trigger if cfg.output.slip_trigger is not None
+        else 2.0 * (cfg.piston.velocity if cfg.piston.enabled else 0.0),
     )
 
 
