@@ -28,6 +28,7 @@ from slipsim.analysis.inputs import finite
 
 __all__ = [
     "arrival_times",
+    "bracket_interval",
     "fit_arrivals",
     "FrontFit",
     "classify_speed",
@@ -140,6 +141,18 @@ class Front:
         return asdict(self)
 
 
+def bracket_interval(times, arrivals) -> float:
+    """The longest interval between the two frames that bracket one of ``arrivals``: the
+    frame interval that limits their resolution (frames may come at irregular times: dense
+    while the interface slips, see ``output.field_every_slipping``); 0 for none."""
+    t, a = np.asarray(times, float), np.asarray(arrivals, float)
+    a = a[np.isfinite(a)]
+    if t.size < 2 or a.size == 0:
+        return 0.0
+    k = np.clip(np.searchsorted(t, a, side="right"), 1, t.size - 1)
+    return float((t[k] - t[k - 1]).max())
+
+
 def _branch(arrivals: np.ndarray, start: int, step: int) -> list[int]:
     cols, j = [], start
     while 0 <= j < arrivals.size and np.isfinite(arrivals[j]):
@@ -148,12 +161,13 @@ def _branch(arrivals: np.ndarray, start: int, step: int) -> list[int]:
     return cols
 
 
-def _row_speeds(t, r, cols, threshold, x, frame, min_columns) -> list:
+def _row_speeds(t, r, cols, threshold, x, min_columns) -> list:
     speeds = []
     for row in r.transpose(1, 0, 2):  # (y, time, x)
         a = arrival_times(t, row[:, cols], threshold)
         ok = np.isfinite(a)
-        speeds.append(fit_arrivals(x[cols][ok], a[ok], frame).speed if ok.sum() >= min_columns else None)
+        speeds.append(fit_arrivals(x[cols][ok], a[ok], bracket_interval(t, a[ok])).speed
+                      if ok.sum() >= min_columns else None)
     return speeds
 
 
@@ -176,7 +190,6 @@ def detect_fronts(
     t, x = np.asarray(times, float), np.asarray(x, float)
     r = finite("rate", rate, t)
     column = r.mean(axis=1)
-    frame = float(np.median(np.diff(t))) if t.size > 1 else 0.0
     fronts = []
     for n, (i0, i1) in enumerate(episodes((r > threshold).any(axis=(1, 2)), merge_frames)):
         if i0 == 0:
@@ -192,7 +205,7 @@ def detect_fronts(
             cols = _branch(arrivals, c0, step)
             if len(cols) < min_columns:
                 continue
-            fit = fit_arrivals(x[cols], arrivals[cols], frame)
+            fit = fit_arrivals(x[cols], arrivals[cols], bracket_interval(te, arrivals[cols]))
             fronts.append(
                 Front(
                     float(arrivals[c0]),
@@ -208,7 +221,7 @@ def detect_fronts(
                     ),
                     float(slip[cols].mean()),
                     len(cols),
-                    _row_speeds(te, re, cols, threshold, x, frame, min_columns),
+                    _row_speeds(te, re, cols, threshold, x, min_columns),
                     n,
                     i1 == t.size - 1,
                 )

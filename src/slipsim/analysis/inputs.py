@@ -20,6 +20,7 @@ __all__ = [
     "in_window",
     "series_of",
     "field_of",
+    "regular_frames",
     "Speeds",
     "wave_speeds",
     "load_start",
@@ -126,10 +127,25 @@ def series_of(run, name: str, component: str = "x", window=None) -> tuple[np.nda
     return _recorded(run, run.series, "series", name, component, window)
 
 
-def field_of(run, name: str, component: str = "x", window=None):
-    """(times, x, y, values (time, y, x)) of bottom-layer field ``name`` inside ``window``."""
-    t, values = _recorded(run, run.fields, "field", name, component, window)
+def field_of(run, name: str, component: str = "x", window=None, regular: bool = False):
+    """(times, x, y, values (time, y, x)) of bottom-layer field ``name`` inside ``window``;
+    ``regular``: only the :func:`regular_frames`."""
+    fields = run.fields.isel(time=regular_frames(run)) if regular else run.fields
+    t, values = _recorded(run, fields, "field", name, component, window)
     return t, run.fields.x.values, run.fields.y.values, values
+
+
+def regular_frames(run) -> np.ndarray:
+    """Mask of the field frames on the ``output.field_every`` schedule and the last one (a
+    run's final frame may be off it): the frames without the dense ones of slips
+    (``output.field_every_slipping``), for what needs a uniform time grid (spectra)."""
+    steps = run.fields.step.values
+    every = int(run.config.get("output", {}).get("field_every", 0))
+    if not every:
+        return np.ones(steps.shape, dtype=bool)
+    keep = steps % every == 0
+    keep[-1:] = True
+    return keep
 
 
 @dataclass(frozen=True)

@@ -133,9 +133,10 @@ def field_frequencies(
     max_frequency: float | None = None,
 ) -> Spectrum:
     """Peaks of the per-particle spectrum: the Welch spectra of every site of ``field``
-    (time, y, x), averaged over the sites (or of a run's field ``quantity``)."""
+    (time, y, x), averaged over the sites (or of a run's field ``quantity``, on its regular
+    frames: the dense frames of slips would make the median spacing meaningless)."""
     if is_run(times):
-        times, _, _, field = field_of(times, quantity, window=window)
+        times, _, _, field = field_of(times, quantity, window=window, regular=True)
         window = None
     t = np.asarray(times, dtype=np.float64)
     m = in_window(t, window)

@@ -11,7 +11,9 @@
 - ``particle_class(nx, ny, nz)`` — each particle's class, codes in :data:`slipsim.viz.names.CLASSES`;
 - ``frames_at(coord, times)`` — indices of the frames nearest to ``times``;
 - ``time_window(ds, window, what="--window")`` — the frames of ``ds`` inside ``(t0, t1)``;
-- ``color_limits(values, signed)`` — fixed colour limits over every frame given.
+- ``color_limits(values, signed)`` — fixed colour limits over every frame given;
+- ``cell_edges(coords)`` — the cell edges of samples that may come at irregular spacings
+  (frame times with the dense frames of slips).
 """
 from __future__ import annotations
 
@@ -181,3 +183,27 @@ def color_limits(values, signed: bool = False) -> tuple[float, float]:
         return lo - pad, hi + pad
     return lo, hi
 
+
+
+def cell_edges(coords) -> np.ndarray:
+    """The n + 1 edges of the cells of n samples (frame times, lattice x), for
+    ``pcolormesh``: half-way between two samples, except at a gap more than twice as long
+    as the spacing of the samples before or after it (the dense frames of slips, ``output.field_every_slipping``): there the
+    denser sample's cell reaches only half its own spacing into the gap and the rest is the
+    other's (the slip trigger looked every dense spacing and found the interface quiet up
+    to the next frame).  Evenly spaced samples get the cells of nearest-sample shading."""
+    t = np.asarray(coords, dtype=float)
+    if t.size < 2:
+        return np.r_[t - 0.5, t + 0.5] if t.size else np.zeros(1)
+    g = np.diff(t)
+    edges = np.empty(t.size + 1)
+    edges[1:-1] = t[:-1] + 0.5 * g
+    shorter = 0.5  # a spacing under half the gap's is a denser one
+    before = np.r_[np.inf, g[:-1]]  # the gap before frame i, for the gap after it
+    after = np.r_[g[1:], np.inf]  # the gap after frame i + 1
+    left = before < shorter * g
+    right = ~left & (after < shorter * g)
+    edges[1:-1][left] = t[:-1][left] + 0.5 * before[left]
+    edges[1:-1][right] = t[1:][right] - 0.5 * after[right]
+    edges[0], edges[-1] = t[0] - 0.5 * g[0], t[-1] + 0.5 * g[-1]
+    return edges

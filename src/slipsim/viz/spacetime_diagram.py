@@ -13,7 +13,7 @@ across the width, beside the same field along the mid-plane row and along an edg
 """
 from __future__ import annotations
 
-from slipsim.viz.data import bottom_field, color_limits, window_frames
+from slipsim.viz.data import bottom_field, cell_edges, color_limits, window_frames
 from slipsim.viz.fields import MM
 from slipsim.viz.names import BOTTOM
 from slipsim.viz.style import caption, cmap, label, new_figure, styled
@@ -36,8 +36,11 @@ def profile(run, name: str, row: int | None, window=None):
 
 
 def draw_profile(ax, d, name, limits):
-    """Draw one (time, x) panel of field ``name`` with colour ``limits``; returns the mesh."""
-    mesh = ax.pcolormesh(d.time.values, d.x.values * MM, d.values.T, shading="nearest",
+    """Draw one (time, x) panel of field ``name`` with colour ``limits``; returns the mesh.
+    Each frame's cell spans its own time (frames come at irregular times when the slips
+    were recorded densely: :func:`~slipsim.viz.data.cell_edges`)."""
+    mesh = ax.pcolormesh(cell_edges(d.time.values), cell_edges(d.x.values * MM), d.values.T,
+                         shading="flat",
                          cmap=cmap(BOTTOM[name][2]), vmin=limits[0],
                          vmax=limits[1], rasterized=True)
     ax.grid(False)
