@@ -7,9 +7,10 @@ the frames shown, hovering a particle shows all its values; non-finite values ar
 the key figures the run has the frames for as embedded PNGs, the resolved configuration and
 every derived parameter with its unit.
 
-The explorer embeds at most ``max_frames`` field frames, evenly spaced over the run or over
-``window=(t0, t1)`` (the first and last included); the page says so when frames were left
-out.  Its colour scales span the frames it embeds.  A run without field frames (killed
+The explorer embeds at most ``max_frames`` field frames, evenly spaced in number over the
+run or over ``window=(t0, t1)`` (the first and last included), each labelled with its time:
+a run that recorded its slips densely (``output.field_every_slipping``) spends most of them
+on the slips.  The page says so when frames were left out.  Its colour scales span the frames it embeds.  A run without field frames (killed
 before the first one) gets the page without the explorer.
 """
 from __future__ import annotations
@@ -125,8 +126,8 @@ def render(run, max_frames: int = 300, window=None) -> str:
         shown, total = len(data["times"]), data["total_frames"]
         span = "" if window is None else f" in {data['times'][0]:.6g} – {data['times'][-1]:.6g} s"
         note = (f"All {total} recorded field frames{span}." if shown == total else
-                f"{shown} of the {total} recorded field frames{span}, evenly spaced (first and "
-                "last included).")
+                f"{shown} of the {total} recorded field frames{span}, evenly spaced in number "
+                "(first and last included).")
     figures = "\n".join(
         f'<figure><img alt="{html.escape(title)}" src="data:image/png;base64,{_png(fig)}">'
         f"<figcaption>{html.escape(title)}</figcaption></figure>" for title, fig in _figures(run))
