@@ -48,7 +48,9 @@ def case_config(case, threads: int | None = None):
     overrides = [f"slider.nx={nx}", f"slider.ny={ny}", f"slider.nz={nz}",
                  f"load.compression={COMPRESSION}", "run.settle_time=0"]
     # the schema's default output schedule (the thesis preset writes more often)
-    overrides += [f"output.{k}={f.default}" for k, f in OutputConfig.model_fields.items()]
+    # (keys whose default is derived, None, are left to it)
+    overrides += [f"output.{k}={f.default}" for k, f in OutputConfig.model_fields.items()
+                  if f.default is not None]
     if threads is not None:
         overrides.append(f"integrator.threads={threads}")
     try:
