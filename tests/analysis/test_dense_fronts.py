@@ -16,7 +16,8 @@ from slipsim.analysis.summary import slip_analyses
 SPEEDS = Speeds(c_L=356.5, c_T=178.3, c_R=170.9)
 
 #: the thesis preset up to just after its first global slip (t ≈ 0.117 s)
-SHORT = ["run.time=0.13", "output.field_every=500", "output.snapshot_every=0"]
+SHORT = ["run.time=0.13", "output.field_every=500", "output.snapshot_every=0",
+         "output.field_every_slipping=0"]
 
 
 @pytest.fixture(scope="module")
@@ -31,8 +32,23 @@ def pair(tmp_path_factory):
 
 
 def first_event_fronts(run):
+    """The fronts of the first slip's first burst, by direction."""
     _, fronts = slip_analyses(run, (load_start(run), float(run.series.time.values[-1])))
-    return {f["direction"]: f for f in fronts if f["event"] == 0}
+    out = {}
+    for f in sorted(fronts, key=lambda f: f["start_time"]):
+        if f["event"] == 0:
+            out.setdefault(f["direction"], f)
+    return out
+
+
+def test_dense_frames_split_no_slip_event_the_regular_frames_see(pair):
+    sparse, dense = (slip_analyses(run, (load_start(run), float(run.series.time.values[-1])))
+                     for run in pair)
+    assert len(dense[0]) == len(sparse[0]) >= 1
+    for a, b in zip(sparse[0], dense[0]):
+        assert a["global_slip"] == b["global_slip"]
+        assert b["start_time"] <= a["start_time"] and b["end_time"] >= a["end_time"] - 500 * 6e-6
+    assert max(f["event"] for f in dense[1]) == len(dense[0]) - 1 < len(dense[1])
 
 
 def test_dense_frames_resolve_a_front_the_regular_frames_only_bound(pair):

@@ -20,9 +20,11 @@ def test_onset_study_writes_its_table_beside_the_thesis_numbers(tmp_path):
     data = json.loads((out / "study.json").read_text())
     reg1, reg2 = data["main"]["region_1"], data["main"]["region_2"]
     assert reg1[0] == pytest.approx(0.02) and reg1[1] < reg2[0] < 0.06
-    # region 2 opens one field frame (0.1 ms) after the first global slip's last slipping
-    # frame, so it does not open with that slip's tail as a spurious event
-    assert reg2[0] - reg1[1] == pytest.approx(1e-4, rel=1e-6)
+    # region 2 opens at the next field frame (at most a regular interval, 0.1 ms, later; the
+    # slip is recorded densely) after the first global slip's last slipping frame, so it
+    # does not open with that slip's tail as a spurious event
+    t = open_run(out / "run").fields.time.values
+    assert reg2[0] == t[t > reg1[1]][0] and 0 < reg2[0] - reg1[1] <= 1e-4 * (1 + 1e-6)
     events, _ = slip_analyses(open_run(out / "run"), tuple(reg2))
     assert events and events[0]["start_time"] > reg2[0] and not events[0]["truncated"]
     assert data["main"]["mu_static"] > 0

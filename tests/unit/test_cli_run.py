@@ -19,7 +19,8 @@ from slipsim.model.parameters import load_config
 SRC = Path(slipsim.__file__).resolve().parents[1]
 QUICK = ["--set", "slider.nx=5", "--set", "slider.ny=4", "--set", "slider.nz=3",
          "--set", "run.steps=300", "--set", "run.settle_time=0", "--set", "output.series_every=10",
-         "--set", "output.field_every=50", "--set", "output.snapshot_every=100"]
+         "--set", "output.field_every=50", "--set", "output.snapshot_every=100",
+         "--set", "output.field_every_slipping=0"]
 
 
 def slipsim_process(*args, **kw):

@@ -14,7 +14,7 @@ from slipsim.runner import h5md_writer
 DENSE, LOOKBACK, EVERY = 10, 5, 500
 #: the thesis preset up to just after its first slip (t ≈ 0.117 s)
 SHORT = ["run.time=0.13", f"output.field_every={EVERY}", "output.series_every=100",
-         "output.snapshot_every=0"]
+         "output.snapshot_every=0", "output.field_every_slipping=0"]
 
 
 class Looker:
@@ -139,8 +139,6 @@ def test_trigger_looks_every_so_many_steps_and_fires_on_bottom_vx_only():
         (["output.slip_trigger=0"], "output.slip_trigger: must be > 0 (got 0)"),
         (["output.slip_trigger=-0.1"], "output.slip_trigger: must be > 0 (got -0.1)"),
         (["output.slip_lookback=-1"], "output.slip_lookback: must be ≥ 0 (got -1)"),
-        (["output.field_every_slipping=5", "piston.enabled=false"],
-         "output.slip_trigger: must be given (> 0 m/s) without a moving piston"),
     ],
 )
 def test_bad_dense_output_exits_2_with_one_line_naming_the_key(overrides, expected, tmp_path, capsys):

@@ -13,7 +13,7 @@ from slipsim.model.parameters import load_config
 #: 6×4×3 slider, 3000 steps: 301 series, 31 field and 7 snapshot frames.
 SHORT_RUN = ("slider.nx=6", "slider.ny=4", "slider.nz=3", "run.steps=3000", "run.settle_time=0.0",
              "piston.velocity=0.5", "output.series_every=10", "output.field_every=100",
-             "output.snapshot_every=500")
+             "output.snapshot_every=500", "output.field_every_slipping=0")
 
 
 @pytest.fixture(scope="session")
@@ -56,6 +56,7 @@ def one_field_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("onefield") / "one"
     slipsim.run(load_config("thesis", [*SHORT_RUN[:3], "run.steps=300", "run.settle_time=0.0",
                                        "output.series_every=10", "output.field_every=0",
+                                       "output.field_every_slipping=0",
                                        "output.snapshot_every=100"]), out)
     return out
 

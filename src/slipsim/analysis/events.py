@@ -51,12 +51,22 @@ def slip_rate(run, quantity: str = "velocity", window=None):
     return t, x, y, v
 
 
-def episodes(active: np.ndarray, merge_frames: int = 1) -> list[tuple[int, int]]:
-    """(first, last) frame indices of the runs of True in ``active``, bridging short gaps."""
+def episodes(active: np.ndarray, merge_frames: int = 1, times=None) -> list[tuple[int, int]]:
+    """(first, last) frame indices of the runs of True in ``active``, bridging gaps of up to
+    ``merge_frames`` quiet frames.  With the frame ``times``, a gap is bridged when its
+    active frames are at most ``merge_frames + 1`` of the longest frame interval apart: the
+    same for evenly spaced frames, and, when dense frames of slips were recorded between
+    regular ones, a lull they show inside a slip splits no event the regular frames see
+    as one."""
     idx = np.flatnonzero(active)
     if idx.size == 0:
         return []
-    breaks = np.flatnonzero(np.diff(idx) > merge_frames + 1)
+    if times is not None:
+        t = np.asarray(times, dtype=np.float64)
+        longest = float(np.diff(t).max()) if t.size > 1 else 0.0
+        breaks = np.flatnonzero(np.diff(t[idx]) > (merge_frames + 1) * longest * (1 + 1e-6))
+    else:
+        breaks = np.flatnonzero(np.diff(idx) > merge_frames + 1)
     starts = np.r_[idx[0], idx[breaks + 1]]
     ends = np.r_[idx[breaks], idx[-1]]
     return list(zip(starts.tolist(), ends.tolist()))
@@ -123,7 +133,7 @@ def slip_events(
     r = finite("rate", rate, t)
     slipping = r > threshold
     out = []
-    for i0, i1 in episodes(slipping.any(axis=(1, 2)), merge_frames):
+    for i0, i1 in episodes(slipping.any(axis=(1, 2)), merge_frames, t):
         started_before = i0 == 0
         first = slipping[i0]
         iy, ix = np.nonzero(first)

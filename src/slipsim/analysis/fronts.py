@@ -1,8 +1,10 @@
 """Slip fronts: where slip starts, which way and how fast it runs, how far it gets.
 
-For each slip event (:mod:`slipsim.analysis.events`), the slip rate is averaged across the
+For each burst of slip (a run of frames in which some site slips, gaps of ``merge_frames``
+quiet frames bridged: a slip event of :mod:`slipsim.analysis.events`, or one of the bursts
+dense frames show inside it, each nucleating anew), the slip rate is averaged across the
 width (over y) and, separately, taken per row.  The *arrival time* of slip at a column
-is the first frame of the event at which that column's rate exceeds ``threshold``,
+is the first frame of the burst at which that column's rate exceeds ``threshold``,
 interpolated linearly between that frame and the one before.  The front nucleates at
 the column reached first; from there one branch runs forward (+x, away from the piston)
 and one backward, each as far as the columns keep being reached (the arrest point, or the
@@ -19,6 +21,7 @@ before the window); one still slipping in its last frame gives a front marked
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -119,8 +122,9 @@ class Front:
     """One front: ``direction`` +1 forward (+x) or -1 backward; ``extent`` (m) from nucleation
     to the last column reached; ``whole_slider``: it reached the slider's edge (else it was
     arrested there); ``row_speeds``: the same fit per row (None where a row gives none);
-    ``mean_slip``: slip left behind on its columns during the event (m); ``truncated``: the
-    event was still slipping in the window's last frame."""
+    ``mean_slip``: slip left behind on its columns during its burst (m); ``event``: the
+    index of the slip event it belongs to (:func:`~slipsim.analysis.events.slip_events`);
+    ``truncated``: its burst was still slipping in the window's last frame."""
 
     start_time: float
     nucleation_x: float
@@ -191,7 +195,11 @@ def detect_fronts(
     r = finite("rate", rate, t)
     column = r.mean(axis=1)
     fronts = []
-    for n, (i0, i1) in enumerate(episodes((r > threshold).any(axis=(1, 2)), merge_frames)):
+    active = (r > threshold).any(axis=(1, 2))
+    # fronts start at every burst of slip; the slip events (slip_events) may hold several
+    event_starts = [i for i, _ in episodes(active, merge_frames, t)]
+    for i0, i1 in episodes(active, merge_frames):
+        n = bisect_right(event_starts, i0) - 1
         if i0 == 0:
             continue  # slipping before the window: its start is not in it
         lo = i0 - 1

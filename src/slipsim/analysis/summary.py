@@ -20,6 +20,7 @@ from slipsim.analysis.periodicity import cycle_period
 from slipsim.analysis.spectra import dominant_frequencies, field_frequencies
 from slipsim.analysis.steady import steady_state_time
 from slipsim.errors import ConfigError
+from slipsim.model.derived import default_slip_speed
 
 __all__ = ["Parameters", "analyze", "slip_analyses", "format_table", "fmt"]
 
@@ -104,7 +105,7 @@ def _with_threshold(p: Parameters, vw: float) -> Parameters:
     """``p`` with its default slip threshold filled in (see :class:`Parameters`)."""
     if p.slip_threshold is not None:
         return p
-    default = 0.5 if p.slip_quantity == "contacts" else 2.0 * vw if vw > 0 else 0.01
+    default = 0.5 if p.slip_quantity == "contacts" else default_slip_speed(vw)
     return replace(p, slip_threshold=default)
 
 

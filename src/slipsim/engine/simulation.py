@@ -166,7 +166,7 @@ class SystemFrame:
         sim, s = self._sim, self._sim.system
         nx, ny, _ = s.shape
         bottom = self._pos[:, 0]
-        v = np.moveaxis(self._bottom_vel, 0, -1)
+        v = self._bottom_vel.transpose(1, 2, 0)  # (ny, nx, 3) view; np.moveaxis costs more
         force = self._contact
         fields = {
             "speed": np.sqrt((v * v).sum(axis=-1)),
@@ -177,7 +177,7 @@ class SystemFrame:
             "contacts": s.contacts.count.reshape(ny, nx).astype(np.float64),
             # the interval quantities: since the last mark (Simulation.run)
             "dissipation": s.contacts.dissipation.reshape(ny, nx).copy(),
-            "displacement": np.moveaxis(bottom - sim._mark.bottom, 0, -1),
+            "displacement": (bottom - sim._mark.bottom).transpose(1, 2, 0),
         }
         return fields
 
@@ -270,6 +270,8 @@ class Simulation:
         self._next_observed = max(self._next_observed, self.step - 1)
         particles = self.derived.n_slider
         rate = None   # steps per second, measured
+        # once: a Protocol isinstance check costs more than a frame the slip trigger looks at
+        marking = [r for r in reporters if isinstance(r, MarksIntervals)]
         t_start = _time.perf_counter()
         steps_start = self.step
         while True:
@@ -301,8 +303,7 @@ class Simulation:
             for r in reporters:
                 if is_final or r.next_step(target) == target:
                     r.report(frame, final=is_final)
-            if any(isinstance(r, MarksIntervals) and r.marks_interval(target)
-                   for r in reporters):
+            if any(r.marks_interval(target) for r in marking):
                 self._mark_interval(target)
             self._next_observed = target + 1
             if is_final:

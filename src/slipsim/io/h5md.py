@@ -331,7 +331,7 @@ class H5MDWriter:
         self._closed = False
         self._file: h5py.File | None = None
         self._slip = slip if slip is not None and slip.every > 0 else None
-        self._lookback: list[tuple[int, float, dict]] = []  # frames looked at, not recorded
+        self._lookback: list[tuple] = []  # (step, time, fields, mark) looked at, not recorded
 
         try:
             write_text(self.directory / CONFIG_FILE, config_toml)
@@ -505,14 +505,14 @@ class H5MDWriter:
         looked = slip.looks_at(step)
         if looked and slip.fires(frame):
             previous = None
-            for row in held:  # all since the same mark: consecutive differences
+            for row in held:
                 fields.append(*self._since(row, previous))
                 previous = row
-            fields.append(*self._since((step, t, frame.fields()), previous))
+            fields.append(*self._since((step, t, frame.fields(), frame.since), previous))
         elif final or fields.trigger(step):
             fields.append(step, t, frame.fields())
         elif looked and slip.lookback:
-            held.append((step, t, frame.fields()))
+            held.append((step, t, frame.fields(), frame.since))
             del held[:-slip.lookback]
             return
         else:
@@ -521,11 +521,12 @@ class H5MDWriter:
 
     @staticmethod
     def _since(row, previous):
-        """``row`` (step, time, fields) with its interval fields since the ``previous`` row
-        (None: since the mark, as they are)."""
-        if previous is None:
-            return row
-        step, t, values = row
+        """(step, time, fields) of ``row`` (step, time, fields, mark) with its interval fields
+        since the ``previous`` row: the difference of the two when both count from the same
+        mark, else (None, or another reporter marked in between) as they are."""
+        step, t, values, mark = row
+        if previous is None or previous[3] != mark:
+            return step, t, values
         return step, t, {**values, **{n: values[n] - previous[2][n] for n in INTERVAL_FIELDS}}
 
     def marks_interval(self, step: int) -> bool:

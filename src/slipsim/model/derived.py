@@ -18,7 +18,7 @@ if TYPE_CHECKING:
     from slipsim.model.parameters import SimulationConfig
 
 __all__ = ["Derived", "derive", "calibration_warnings", "rayleigh_speed", "stability_problem",
-           "required_base_length", "check_derived"]
+           "required_base_length", "check_derived", "default_slip_speed"]
 
 
 #: Memory a particle needs at the least (state arrays, neighbour and junction tables, output
@@ -26,6 +26,8 @@ __all__ = ["Derived", "derive", "calibration_warnings", "rayleigh_speed", "stabi
 BYTES_PER_PARTICLE = 1024
 #: Every integer of a run (steps, particle counts) is a 64-bit integer in the engine and file.
 INT_MAX = 2**63 - 1
+#: Slip speed without a moving piston (m/s): where 2·vw, the default, is 0.
+SLIP_SPEED_WITHOUT_PISTON = 0.01
 #: The settings most derived values come from (the lattice's stiffness, time scales, ...).
 _MATERIAL = "material.youngs_modulus, material.particle_mass, material.l0 / material.density"
 
@@ -83,7 +85,8 @@ class Derived:
     #: simulated time of the whole run, steps × dt
     run_time: float = _unit("s", "run.steps / run.time")
     #: bottom-layer |v_x| above which fields are recorded densely (output.field_every_slipping)
-    slip_trigger: float = _unit("m/s", "output.slip_trigger (default 2·piston.velocity)")
+    slip_trigger: float = _unit("m/s", "output.slip_trigger (default 2·piston.velocity, "
+                                       "0.01 m/s without a moving piston)")
 
     units: ClassVar[dict[str, str]]
 
@@ -171,8 +174,16 @@ def derive(cfg: "SimulationConfig") -> Derived:
         piston_start=cfg.run.settle_time if cfg.piston.enabled else 0.0,
         run_time=steps * dt,
         slip_trigger=cfg.output.slip_trigger if cfg.output.slip_trigger is not None
-        else 2.0 * (cfg.piston.velocity if cfg.piston.enabled else 0.0),
+        else default_slip_speed(cfg.piston.velocity if cfg.piston.enabled else 0.0),
     )
+
+
+def default_slip_speed(vw: float) -> float:
+    """The speed (m/s) above which a bottom site counts as slipping unless told otherwise:
+    2·vw, above the creep of a loaded slider (its trailing edge moves at about vw) and far
+    below slip bursts; :data:`SLIP_SPEED_WITHOUT_PISTON` without a moving piston.  The
+    slip trigger (``output.slip_trigger``) and the analysis (``slip_threshold``) share it."""
+    return 2.0 * vw if vw > 0 else SLIP_SPEED_WITHOUT_PISTON
 
 
 def stability_problem(d: Derived) -> str | None:

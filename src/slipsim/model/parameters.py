@@ -163,7 +163,7 @@ class OutputConfig(_Section):
     snapshot_every: int = Field(10000, ge=0)
     # dense field frames while the interface slips (io.reporters.SlipTrigger); 0 = off
     field_every_slipping: int = Field(0, ge=0)
-    slip_trigger: float | None = Field(None, gt=0)  # m/s; None: 2·vw (derived.slip_trigger)
+    slip_trigger: float | None = Field(None, gt=0)  # m/s; None: derived.default_slip_speed
     slip_lookback: int = Field(10, ge=0)  # dense frames kept in memory before the trigger fires
 
     @model_validator(mode="after")
@@ -202,10 +202,6 @@ class SimulationConfig(_Section):
             raise ValueError(f"base.length: must be ≥ slider.nx = {s.nx} (got {b.length})")
         if b.enabled and b.width < s.ny:
             raise ValueError(f"base.width: must be ≥ slider.ny = {s.ny} (got {b.width})")
-        o, p = self.output, self.piston
-        if o.field_every_slipping and o.slip_trigger is None and not (p.enabled and p.velocity > 0):
-            raise ValueError("output.slip_trigger: must be given (> 0 m/s) without a moving "
-                             "piston (its default is 2·piston.velocity)")
 
         return self
 
