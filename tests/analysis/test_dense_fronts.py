@@ -9,6 +9,7 @@ import pytest
 import slipsim
 from helpers import make_config
 from slipsim import analysis
+from slipsim.analysis.events import episodes
 from slipsim.analysis.fronts import bracket_interval
 from slipsim.analysis.inputs import Speeds, load_start, regular_frames
 from slipsim.analysis.summary import slip_analyses
@@ -94,3 +95,19 @@ def test_bracket_interval_is_the_longest_frame_interval_around_an_arrival():
     assert bracket_interval(t, [1.05, 1.15]) == pytest.approx(0.1)
     assert bracket_interval(t, [1.05, 2.0]) == pytest.approx(1.8)
     assert bracket_interval(t, [np.nan]) == 0.0
+
+
+def test_a_lull_seen_only_in_dense_frames_splits_no_event_but_starts_a_burst():
+    t = np.union1d(np.arange(0.0, 20.0, 1.0), 10.0 + 0.01 * np.arange(100))
+    active = ((t >= 10.0) & (t <= 10.3)) | ((t >= 10.6) & (t <= 11.0))
+    assert len(episodes(active, 1)) == 2  # bursts: frames of any spacing
+    (event,) = episodes(active, 1, t)  # events: in regular intervals
+    assert t[event[0]] == 10.0 and t[event[1]] == 11.0
+
+
+def test_events_of_evenly_spaced_frames_are_the_same_with_or_without_their_times():
+    t = 0.003 * np.arange(400)
+    for seed in range(5):
+        active = np.random.default_rng(seed).random(t.size) < 0.3
+        for merge in (0, 1, 2):
+            assert episodes(active, merge, t) == episodes(active, merge)
