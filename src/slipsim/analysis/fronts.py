@@ -1,8 +1,10 @@
 """Slip fronts: where slip starts, which way and how fast it runs, how far it gets.
 
-For each slip event (:mod:`slipsim.analysis.events`), the slip rate is averaged across the
+For each burst of slip (a run of frames in which some site slips, gaps of ``merge_frames``
+quiet frames bridged: a slip event of :mod:`slipsim.analysis.events`, or one of the bursts
+dense frames show inside it, each nucleating anew), the slip rate is averaged across the
 width (over y) and, separately, taken per row.  The *arrival time* of slip at a column
-is the first frame of the event at which that column's rate exceeds ``threshold``,
+is the first frame of the burst at which that column's rate exceeds ``threshold``,
 interpolated linearly between that frame and the one before.  The front nucleates at
 the column reached first; from there one branch runs forward (+x, away from the piston)
 and one backward, each as far as the columns keep being reached (the arrest point, or the
@@ -19,6 +21,7 @@ before the window); one still slipping in its last frame gives a front marked
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -28,6 +31,7 @@ from slipsim.analysis.inputs import finite
 
 __all__ = [
     "arrival_times",
+    "bracket_interval",
     "fit_arrivals",
     "FrontFit",
     "classify_speed",
@@ -118,8 +122,9 @@ class Front:
     """One front: ``direction`` +1 forward (+x) or -1 backward; ``extent`` (m) from nucleation
     to the last column reached; ``whole_slider``: it reached the slider's edge (else it was
     arrested there); ``row_speeds``: the same fit per row (None where a row gives none);
-    ``mean_slip``: slip left behind on its columns during the event (m); ``truncated``: the
-    event was still slipping in the window's last frame."""
+    ``mean_slip``: slip left behind on its columns during its burst (m); ``event``: the
+    index of the slip event it belongs to (:func:`~slipsim.analysis.events.slip_events`);
+    ``truncated``: its burst was still slipping in the window's last frame."""
 
     start_time: float
     nucleation_x: float
@@ -140,6 +145,18 @@ class Front:
         return asdict(self)
 
 
+def bracket_interval(times, arrivals) -> float:
+    """The longest interval between the two frames that bracket one of ``arrivals``: the
+    frame interval that limits their resolution (frames may come at irregular times: dense
+    while the interface slips, see ``output.field_every_slipping``); 0 for none."""
+    t, a = np.asarray(times, float), np.asarray(arrivals, float)
+    a = a[np.isfinite(a)]
+    if t.size < 2 or a.size == 0:
+        return 0.0
+    k = np.clip(np.searchsorted(t, a, side="right"), 1, t.size - 1)
+    return float((t[k] - t[k - 1]).max())
+
+
 def _branch(arrivals: np.ndarray, start: int, step: int) -> list[int]:
     cols, j = [], start
     while 0 <= j < arrivals.size and np.isfinite(arrivals[j]):
@@ -148,12 +165,13 @@ def _branch(arrivals: np.ndarray, start: int, step: int) -> list[int]:
     return cols
 
 
-def _row_speeds(t, r, cols, threshold, x, frame, min_columns) -> list:
+def _row_speeds(t, r, cols, threshold, x, min_columns) -> list:
     speeds = []
     for row in r.transpose(1, 0, 2):  # (y, time, x)
         a = arrival_times(t, row[:, cols], threshold)
         ok = np.isfinite(a)
-        speeds.append(fit_arrivals(x[cols][ok], a[ok], frame).speed if ok.sum() >= min_columns else None)
+        speeds.append(fit_arrivals(x[cols][ok], a[ok], bracket_interval(t, a[ok])).speed
+                      if ok.sum() >= min_columns else None)
     return speeds
 
 
@@ -176,9 +194,12 @@ def detect_fronts(
     t, x = np.asarray(times, float), np.asarray(x, float)
     r = finite("rate", rate, t)
     column = r.mean(axis=1)
-    frame = float(np.median(np.diff(t))) if t.size > 1 else 0.0
     fronts = []
-    for n, (i0, i1) in enumerate(episodes((r > threshold).any(axis=(1, 2)), merge_frames)):
+    active = (r > threshold).any(axis=(1, 2))
+    # fronts start at every burst of slip; the slip events (slip_events) may hold several
+    event_starts = [i for i, _ in episodes(active, merge_frames, t)]
+    for i0, i1 in episodes(active, merge_frames):
+        n = bisect_right(event_starts, i0) - 1
         if i0 == 0:
             continue  # slipping before the window: its start is not in it
         lo = i0 - 1
@@ -192,7 +213,7 @@ def detect_fronts(
             cols = _branch(arrivals, c0, step)
             if len(cols) < min_columns:
                 continue
-            fit = fit_arrivals(x[cols], arrivals[cols], frame)
+            fit = fit_arrivals(x[cols], arrivals[cols], bracket_interval(te, arrivals[cols]))
             fronts.append(
                 Front(
                     float(arrivals[c0]),
@@ -208,7 +229,7 @@ def detect_fronts(
                     ),
                     float(slip[cols].mean()),
                     len(cols),
-                    _row_speeds(te, re, cols, threshold, x, frame, min_columns),
+                    _row_speeds(te, re, cols, threshold, x, min_columns),
                     n,
                     i1 == t.size - 1,
                 )

@@ -87,15 +87,32 @@ class SystemFrame:
         self.time = step * sim.derived.dt
         s, b = sim.system, step % 2
         self._buffer = b
-        half = s.lattice(s.vel, b)                                              # v(t − dt/2)
+        # views only: a reporter that looks at the bottom layer (the slip trigger, every
+        # few steps) pays for nothing else; the arrays below are computed on first use
+        self._half = s.lattice(s.vel, b)                                        # v(t − dt/2)
+        self._ahead = s.lattice(s.vel, 1 - b)                                   # v(t + dt/2)
         self._pos = s.lattice(s.pos, b)                                         # x(t)
-        ahead = s.lattice(s.vel, 1 - b)                                         # v(t + dt/2)
-        self._vel = 0.5 * (half + ahead)                                        # v(t)
+
+    @cached_property
+    def _vel(self) -> np.ndarray:
+        return 0.5 * (self._half + self._ahead)                                 # v(t)
+
+    @cached_property
+    def _bottom_vel(self) -> np.ndarray:
+        """v(t) of the bottom layer (3, ny, nx), the same values as ``_vel[:, 0]``."""
+        return 0.5 * (self._half[:, 0] + self._ahead[:, 0])
+
+    @cached_property
+    def _force(self) -> np.ndarray:
         # the kick of step t applied the total force: F(t) = m0 (v(t + dt/2) − v(t − dt/2)) / dt
-        self._force = (ahead - half) * (sim.derived.m0 / sim.derived.dt)
+        d = self._sim.derived
+        return (self._ahead - self._half) * (d.m0 / d.dt)
+
+    @cached_property
+    def _contact(self) -> np.ndarray:
         # the junction damping was applied with v(t − dt/2): report the force as applied
-        c = s.contacts
-        self._contact = c.force - c.damping * half[:, 0].reshape(3, -1)
+        c = self._sim.system.contacts
+        return c.force - c.damping * self._half[:, 0].reshape(3, -1)
 
     def positions(self) -> np.ndarray:
         return self._pos.reshape(3, -1).T.copy()
@@ -149,7 +166,7 @@ class SystemFrame:
         sim, s = self._sim, self._sim.system
         nx, ny, _ = s.shape
         bottom = self._pos[:, 0]
-        v = np.moveaxis(self._vel[:, 0], 0, -1)
+        v = self._bottom_vel.transpose(1, 2, 0)  # (ny, nx, 3) view; np.moveaxis costs more
         force = self._contact
         fields = {
             "speed": np.sqrt((v * v).sum(axis=-1)),
@@ -160,7 +177,7 @@ class SystemFrame:
             "contacts": s.contacts.count.reshape(ny, nx).astype(np.float64),
             # the interval quantities: since the last mark (Simulation.run)
             "dissipation": s.contacts.dissipation.reshape(ny, nx).copy(),
-            "displacement": np.moveaxis(bottom - sim._mark.bottom, 0, -1),
+            "displacement": (bottom - sim._mark.bottom).transpose(1, 2, 0),
         }
         return fields
 
@@ -253,6 +270,8 @@ class Simulation:
         self._next_observed = max(self._next_observed, self.step - 1)
         particles = self.derived.n_slider
         rate = None   # steps per second, measured
+        # once: a Protocol isinstance check costs more than a frame the slip trigger looks at
+        marking = [r for r in reporters if isinstance(r, MarksIntervals)]
         t_start = _time.perf_counter()
         steps_start = self.step
         while True:
@@ -284,8 +303,7 @@ class Simulation:
             for r in reporters:
                 if is_final or r.next_step(target) == target:
                     r.report(frame, final=is_final)
-            if any(isinstance(r, MarksIntervals) and r.marks_interval(target)
-                   for r in reporters):
+            if any(r.marks_interval(target) for r in marking):
                 self._mark_interval(target)
             self._next_observed = target + 1
             if is_final:

@@ -195,6 +195,21 @@ class OutputConfig(_Section):
     series_every: int = Field(100, ge=0)
     field_every: int = Field(1000, ge=0)
     snapshot_every: int = Field(10000, ge=0)
+    # dense field frames while the interface slips (io.reporters.SlipTrigger); 0 = off
+    field_every_slipping: int = Field(0, ge=0)
+    slip_trigger: float | None = Field(None, gt=0)  # m/s; None: derived.default_slip_speed
+    slip_lookback: int = Field(10, ge=0)  # dense frames kept in memory before the trigger fires
+
+    @model_validator(mode="after")
+    def _dense_within_sparse(self) -> "OutputConfig":
+        dense, every = self.field_every_slipping, self.field_every
+        if dense and not every:
+            raise ValueError(f"output.field_every_slipping: must be 0 (off) while "
+                             f"output.field_every = 0 records no fields (got {dense})")
+        if dense >= every > 0:
+            raise ValueError(f"output.field_every_slipping: must be 0 (off) or below "
+                             f"output.field_every = {every} (got {dense})")
+        return self
 
 
 class SimulationConfig(_Section):
