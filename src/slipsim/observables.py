@@ -15,10 +15,12 @@ class Quantity:
     unit: str
     vector: bool
     description: str
+    #: whole numbers (junction counts): stored losslessly compressed, ~9x smaller
+    count: bool = False
 
 
-def _q(name, unit, vector, description):
-    return name, Quantity(name, unit, vector, description)
+def _q(name, unit, vector, description, count=False):
+    return name, Quantity(name, unit, vector, description, count)
 
 
 #: Whole-slider time series, recorded every ``output.series_every`` steps.
@@ -52,7 +54,7 @@ FIELDS = dict(
         _q("shear_force", "N", False, "x-component of the base contact force on the particle"),
         _q("normal_force", "N", False, "z-component of the base contact force on the particle"),
         _q("height", "m", False, "z of the particle"),
-        _q("contacts", "1", False, "number of base junctions of the particle"),
+        _q("contacts", "1", False, "number of base junctions of the particle", count=True),
         _q("dissipation", "J", False,
            "energy dissipated since the previous frame, sum_j 1/2 eta |v_i - v_j|^2 dt "
            "(contact terms whole)"),
@@ -70,6 +72,6 @@ SNAPSHOT = dict(
         _q("velocity", "m/s", True, "slider particle velocities"),
         _q("force", "N", True, "total force on each slider particle (springs, junctions, damping, "
            "piston, gravity)"),
-        _q("contacts", "1", False, "number of base junctions of each slider particle"),
+        _q("contacts", "1", False, "number of base junctions of each slider particle", count=True),
     ]
 )

@@ -288,9 +288,11 @@ class H5MDWriter:
     previous recorded one: the writer marks the interval at each frame it records, and a
     look-back frame's is the difference of two frames' values since that same mark.
 
-    ``compression`` (None, "gzip" or "lzf") applies to fields and snapshots.  Off by
-    default: measured on 10^5-particle snapshots, gzip-1 + shuffle shrinks positions and
-    velocities only 1.1-1.3x at ~8x the write time (lzf: 1.0-1.2x, and only h5py reads it).
+    ``compression`` (None, "gzip" or "lzf") applies to fields and snapshots; their junction
+    counts (``Quantity.count``) are gzip-compressed whatever it says (lossless, ~9x smaller,
+    a few per cent of the write time).  Off by default for the rest: measured on
+    10^5-particle snapshots, gzip-1 + shuffle shrinks positions and velocities only
+    1.1-1.3x at ~8x the write time (lzf: 1.0-1.2x, and only h5py reads it).
     """
 
     def __init__(
@@ -430,15 +432,18 @@ class H5MDWriter:
                 else:  # H5MD: step and time may be shared between elements by hard links
                     g["step"] = step_ds
                     g["time"] = time_ds
-                kw = {}
-                if compress and compression:
+                kw, frames = {}, max_frames
+                # junction counts compress ~9x losslessly (gzip-1 + shuffle, a few per cent
+                # of the write time): always; the other quantities when asked to
+                method = compression or ("gzip" if q.count else None)
+                if compress and method:
                     # one frame per chunk: a compressed chunk is written once, never rewritten
-                    kw = dict(compression=compression, shuffle=True)
-                    if compression == "gzip":
+                    kw = dict(compression=method, shuffle=True)
+                    if method == "gzip":
                         kw["compression_opts"] = 1
-                    max_frames = 1
+                    frames = 1
                 v = g.create_dataset("value", shape=(0,) + shp, maxshape=(None,) + shp,
-                                     dtype=np.float64, chunks=_chunks(shp, max_frames),
+                                     dtype=np.float64, chunks=_chunks(shp, frames),
                                      fillvalue=np.nan, **kw)
                 v.attrs["unit"] = _fixed(q.unit)
                 values[qname] = v
