@@ -97,22 +97,32 @@ def sweep(
     force: bool,
     quiet: bool,
     what: str = "sensitivity",
+    keep_stopped: bool = False,
 ) -> dict[str, dict]:
     """``measure(run)`` of short runs of ``preset`` with ``common`` overrides plus each variant's
     (``{"": []}`` is the baseline), run into ``out/<label>``; the full ``analysis`` of each
-    is left out (the main run's is kept)."""
+    is left out (the main run's is kept).  With ``keep_stopped`` a run that blows up is
+    measured on its data up to then, and its ``stopped`` entry says why (None otherwise)."""
+    from slipsim.errors import SimulationBlowUp
+    from slipsim.io.reader import open_run
+
     results = {}
     for i, (label, extra) in enumerate(variants.items(), 1):
         name = label or "baseline"
-        run = simulate(
-            preset,
-            common + extra,
-            out / name.replace("=", "_"),
-            force=force,
-            quiet=quiet,
-            label=f"{what} {i}/{len(variants)} ({name})",
-        )
+        where = out / name.replace("=", "_")
+        stopped = None
+        try:
+            run = simulate(preset, common + extra, where, force=force, quiet=quiet,
+                           label=f"{what} {i}/{len(variants)} ({name})")
+        except SimulationBlowUp as exc:
+            if not keep_stopped:
+                raise
+            stopped = str(exc)
+            print(f"{what} {name}: {stopped}; measured on the data up to then", file=sys.stderr)
+            run = open_run(where)
         results[name] = {k: v for k, v in measure(run).items() if k != "analysis"}
+        if keep_stopped:
+            results[name]["stopped"] = stopped
     return results
 
 

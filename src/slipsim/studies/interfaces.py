@@ -35,7 +35,7 @@ INTERFACES = {
     "incommensurate angle=30": ["base.kind='incommensurate'", "base.spacing=1.0", "base.angle=30.0"],
 }
 
-COLUMNS = ["interface", "period_v_cm", "period / (l0/vw)", "v_cm_std", "v_cm_max", "mu_static",
+COLUMNS = ["interface", "ran to", "period_v_cm", "period / (l0/vw)", "v_cm_std", "v_cm_max", "mu_static",
            "mu_kinetic", "slip_events", "global_slips", "mean_slip / l0", "fronts_resolved"]
 
 
@@ -56,13 +56,22 @@ def measure(run) -> dict:
         "event_rate": len(r["slip_events"]) / (r["window"]["end"] - r["window"]["start"]),
         "fronts": len(fronts),
         "fronts_resolved": sum(f["speed"] is not None for f in fronts),
+        "ran_to": float(run.series.time.values[-1]),
     }
+
+
+def _ran_to(m: dict) -> str:
+    """'3 s', or where a run that blew up stopped and why."""
+    if not m.get("stopped"):
+        return fmt(m["ran_to"], ".3g", " s")
+    why = "left the domain" if "left the domain" in m["stopped"] else "blew up"
+    return f"{m['ran_to']:.3g} s ({why})"
 
 
 def _table(results: dict) -> str:
     rows = []
     for label, m in results.items():
-        rows.append([label, fmt(m["period_v_cm"], ".4g"), fmt(m["period_over_hop"], ".3g"),
+        rows.append([label, _ran_to(m), fmt(m["period_v_cm"], ".4g"), fmt(m["period_over_hop"], ".3g"),
                      fmt(m["v_cm_std"], ".3g"), fmt(m["v_cm_max"], ".3g"), fmt(m["mu_static"], ".3g"),
                      fmt(m["mu_kinetic"], ".3g"), str(m["slip_events"]), str(m["global_slips"]),
                      fmt(m["mean_slip_l0"], ".3g"), f"{m['fronts_resolved']} of {m['fronts']}"])
@@ -74,7 +83,7 @@ def run_study(out: Path, *, time: float, force: bool, quiet: bool) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     common = [f"run.time={time}", *base_for(time)]
     results = sweep("thesis", common, INTERFACES, out / "runs",
-                    measure, force=force, quiet=quiet, what="interface")
+                    measure, force=force, quiet=quiet, what="interface", keep_stopped=True)
     table = _table(results)
     data = {"study": "interfaces", "time": time, "interfaces": INTERFACES, "results": results}
     figures = _figures(out, time)
