@@ -37,11 +37,18 @@ SERIES = dict(
         _q("energy_contacts", "J", False, "elastic energy of the junction springs"),
         _q("energy_piston", "J", False, "elastic energy of the piston spring"),
         _q("energy_gravity", "J", False, "potential energy m0 g' z summed (z = 0 at the base plane)"),
+        _q("energy_load", "J", False,
+           "potential energy f z of the load on the top face, summed over the top layer "
+           "(z = 0 at the base plane)"),
         _q("work_piston", "J", False, "cumulative work done by the moving piston wall"),
         _q("energy_dissipated", "J", False,
            "cumulative energy removed by damping (and by junctions breaking under tension)"),
     ]
 )
+
+#: Series that files written before them lack: a reader gives them as zero there (those
+#: runs had no load on the top face).
+ZERO_IF_ABSENT = ("energy_load",)
 
 #: Bottom-layer fields, recorded every ``output.field_every`` steps, shaped (ny, nx) [+ (3,)].
 FIELDS = dict(

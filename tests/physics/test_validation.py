@@ -22,7 +22,8 @@ def series_run(*overrides, every=1):
 
 def mechanical_energy(rec):
     return sum(rec.column(k) for k in ("energy_kinetic", "energy_springs", "energy_contacts",
-                                        "energy_piston", "energy_gravity"))
+                                        "energy_piston", "energy_gravity",
+                                        "energy_load"))
 
 
 def test_free_fall_reaches_the_base_after_sqrt_2h_over_g():

@@ -1,6 +1,8 @@
 """The compiled engine against its NumPy twin, and its determinism."""
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -58,6 +60,20 @@ def test_compiled_forces_equal_numpy_twin_with_every_interaction_active():
     sim.advance(300)       # landed, sliding, junctions forming and breaking
     k, _ = assert_kernel_step_equals_numpy_twin(sim)
     assert k["contact_count"].sum() > 0 and np.abs(k["vel"]).max() > 0
+
+
+def test_compiled_forces_equal_numpy_twin_with_a_top_load_and_a_piston_band():
+    sim = Simulation(make_config(*ROUGH, "load.normal_force=300", "piston.z_min=1",
+                                 "piston.z_max=1"))
+    sim.advance(300)
+    k, ref = assert_kernel_step_equals_numpy_twin(sim)
+    # the twin without the load differs by exactly the load, on the top layer only
+    s, d = sim.system, sim.derived
+    unloaded = reference_forces(dataclasses.replace(s, load=s.load._replace(f=0.0)), d, k["pos"], k["vel"], sim.step * d.dt)
+    nb = d.n_bottom
+    dz = ref["total"][:, 2] - unloaded["total"][:, 2]
+    np.testing.assert_allclose(dz[-nb:], -d.top_force, rtol=1e-12)
+    np.testing.assert_array_equal(dz[:-nb], 0.0)
 
 
 @pytest.mark.parametrize("contact", [

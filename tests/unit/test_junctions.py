@@ -146,7 +146,8 @@ def test_energy_budget_closes_with_adhesive_junctions_breaking():
     rec = Recorder(every=20)
     sim.run(reporters=[rec])
     mech = sum(rec.column(k) for k in ("energy_kinetic", "energy_springs", "energy_contacts",
-                                        "energy_piston", "energy_gravity"))
+                                        "energy_piston", "energy_gravity",
+                                        "energy_load"))
     budget = mech - mech[0] - (rec.column("work_piston") - rec.column("energy_dissipated"))
     assert sim.system.contacts.n_broken.sum() > 0  # some junctions broke for good
     # the same bound as the damped budget without adhesion (tests/physics)

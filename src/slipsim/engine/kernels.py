@@ -35,6 +35,7 @@ from ..interactions.contacts import (
     OVERCOMPRESSED,
     junction_force,
 )
+from ..interactions.load import load_force
 from ..interactions.piston import piston_force, wall_position, wall_speed
 from ..interactions.springs import spring_damper
 from ..model.lattice import NN_HALF, NN_OFFSETS, NNN_HALF, NNN_OFFSETS
@@ -58,6 +59,9 @@ Springs = namedtuple("Springs", " ".join(f"o{o}" for o in range(18))
 #: The piston: the trailing-face particles it pushes (none: no piston), the wall's start
 #: position, speed and start time, and its stiffness.
 Piston = namedtuple("Piston", "face_index x_w0 vw start kw")
+#: The load on the top face: the first particle of the top layer (the top layer is
+#: ``first`` … n − 1) and the −z force on each of its particles (0: no load).
+Load = namedtuple("Load", "first f")
 #: The base (no particles: no base) and its static cell grid (cells of side ``cell`` from
 #: (x0, y0), ncx × ncy of them; ``cell_start[c]:cell_start[c+1]`` indexes ``cell_items``).
 Base = namedtuple("Base", "position x0 y0 cell ncx ncy cell_start cell_items")
@@ -355,7 +359,7 @@ def _any(flags, n):
 
 
 @parallel_kernel
-def advance(pos, vel, step0, nsteps, integrator, box, springs, piston, base, law, table,
+def advance(pos, vel, step0, nsteps, integrator, box, springs, piston, load, base, law, table,
             contacts, totals, work):
     """Advance ``nsteps`` steps from step ``step0``; returns the number of steps done.
 
@@ -424,14 +428,16 @@ def advance(pos, vel, step0, nsteps, integrator, box, springs, piston, base, law
                 f[0] + contact_force[0, u], f[1] + contact_force[1, u],
                 f[2] + contact_force[2, u], f[3] - eta_b * vxi, f[4] - eta_b * vyi,
                 f[5] - eta_b * vzi, push[u], integrator, box)
-        # 4. every other layer
+        # 4. every other layer, the top one under the load (f[2] − 0.0 is f[2] exactly:
+        #    no load changes no bit)
         for i in prange(nb, n):
             a = pad + i
             u = np.uint64(i)
             f = _lattice_force(px, py, pz, ux, uy, uz, a, mask[u], springs)
             power[u], invalid[u] = _kick_drift(
                 px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, a,
-                f[0], f[1], f[2], f[3], f[4], f[5], push[u], integrator, box)
+                f[0], f[1], f[2] - load_force(i, load.first, load.f), f[3], f[4], f[5],
+                push[u], integrator, box)
         # 5. sums in index order, and the checks
         damping_power = _ordered_sum(power, 0, n)
         loss = _ordered_sum(break_loss, 0, nb) if base_on else 0.0

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..interactions import contacts, springs
+from ..interactions import contacts, load, springs
 from ..interactions.piston import wall_position
 from ..model.lattice import SQRT2, bond_list
 
@@ -30,6 +30,7 @@ def reference_forces(system, derived, pos: np.ndarray, vel: np.ndarray, t: float
     elastic, damping, rate = springs.forces_reference(pos, vel, i, j, k, rest, eta)
     total = elastic + damping
     total[:, 2] -= d.m0 * d.g
+    total[:, 2] -= load.forces_reference(len(pos), system.load.first, system.load.f)
     p = system.piston
     xw = wall_position(t, p.x_w0, p.vw, p.start)
     face = p.face_index

@@ -25,7 +25,7 @@ import numpy as np
 
 from .._jit import available_threads, set_threads
 from ..errors import ConfigError, SimulationBlowUp
-from ..interactions import contacts, gravity, piston
+from ..interactions import contacts, gravity, load, piston
 from ..interactions.contacts import (
     ERR_BROKEN_TABLE_FULL,
     ERR_JUNCTION_TABLE_FULL,
@@ -120,8 +120,9 @@ class SystemFrame:
         xw = piston.wall_position(self.time, p.x_w0, p.vw, p.start)
         piston_force = np.array([acc[ACC_PISTON_FX], 0.0, 0.0])
         base_force = self._contact.sum(axis=1)
-        total = piston_force + base_force + np.array([0.0, 0.0, -d.mass_total * d.g])
-        face_x = pos[0, :, :, 0]
+        # gravity and the load on the top face (normal_load = M g′ + applied)
+        total = piston_force + base_force + np.array([0.0, 0.0, -d.normal_load])
+        face_x = pos.reshape(3, -1)[0, p.face_index]   # the face's particles in the piston's band
         return {
             "piston_position": xw,
             "piston_force": piston_force,
@@ -137,6 +138,7 @@ class SystemFrame:
             "energy_contacts": sim.junction_energy(pos[:, 0]),
             "energy_piston": piston.energy(face_x, xw, d.kw) if p.face_index.size else 0.0,
             "energy_gravity": gravity.energy(pos[2], d.m0, d.g),
+            "energy_load": load.energy(pos[2, -1], d.top_force),
             "work_piston": float(acc[ACC_WORK]),
             "energy_dissipated": float(acc[ACC_DISSIPATED]),
         }

@@ -17,6 +17,7 @@ from ..model.lattice import (
     NN_OFFSETS,
     NNN_OFFSETS,
     SQRT2,
+    band_layers,
     lattice_indices,
     slider_positions,
     trailing_face,
@@ -30,6 +31,7 @@ from .kernels import (
     Integrator,
     JunctionLaw,
     JunctionTable,
+    Load,
     Piston,
     Springs,
     Totals,
@@ -82,6 +84,7 @@ class System:
     box: Box
     springs: Springs
     piston: Piston
+    load: Load
     base: Base
     law: JunctionLaw
     # state: positions and velocities double-buffered, (2, 3, pad + n + pad)
@@ -151,6 +154,8 @@ def build_system(cfg, d, rng: np.random.Generator) -> System:
         base = np.zeros((0, 3))
     on_face = trailing_face(initial, l0)
     x_w0 = float(initial[on_face, 0].min()) - cfg.piston.gap
+    # the piston's band of layers (the whole face by default); the wall stays where the face is
+    in_band = np.isin(np.arange(n) // nb, band_layers(nz, cfg.piston.z_min, cfg.piston.z_max))
 
     # the domain: leaving it means the integration has blown up
     pts = np.vstack([initial, base]) if base_on else initial
@@ -174,8 +179,9 @@ def build_system(cfg, d, rng: np.random.Generator) -> System:
         springs=Springs(*(int(o) for o in flat), k1=d.k1, k2=d.k2, rest1=l0, rest2=SQRT2 * l0,
                         eta1=d.eta1, eta2=d.eta2, mask=neighbour_mask(nx, ny, nz, offsets)),
         # no piston: no particle on its face
-        piston=Piston(face_index=np.flatnonzero(on_face & bool(cfg.piston.enabled)),
+        piston=Piston(face_index=np.flatnonzero(on_face & in_band & bool(cfg.piston.enabled)),
                       x_w0=x_w0, vw=d.vw, start=d.piston_start, kw=d.kw),
+        load=Load(first=n - nb, f=d.top_force),
         base=base_with_grid(base, l0),
         law=JunctionLaw(l0=l0, kb=d.kb, eta_b=d.eta_contact, reach=cfg.contact.adhesion * l0,
                         f_critical=np.inf if f_critical is None else float(f_critical),

@@ -14,14 +14,13 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import law
+from ..model.derived import OVERCOMPRESSED
 
 #: Error codes the contact kernel reports (shared with the engine's messages).
 ERR_OVERCOMPRESSED = 3
 ERR_JUNCTION_TABLE_FULL = 4
 ERR_BROKEN_TABLE_FULL = 5
 
-#: A junction shorter than this fraction of l0 has been driven through the base.
-OVERCOMPRESSED = 0.5
 
 
 @law

@@ -27,7 +27,7 @@ import xarray as xr
 
 from slipsim.errors import CorruptFile
 from slipsim.io.h5md import RUN_FILE
-from slipsim.observables import FIELDS, SERIES, SNAPSHOT
+from slipsim.observables import FIELDS, SERIES, SNAPSHOT, ZERO_IF_ABSENT
 
 __all__ = ["RunData", "open_run"]
 
@@ -200,6 +200,10 @@ def _series(f) -> xr.Dataset:
     for name, (v, unit) in vals.items():
         dims = ("time", "component") if v.ndim == 2 else ("time",)
         data_vars[name] = (dims, v, {"unit": unit, "description": _description(name, SERIES)})
+    for name in ZERO_IF_ABSENT:
+        if vals and name not in data_vars:
+            data_vars[name] = (("time",), np.zeros(len(step)),
+                               {"unit": SERIES[name].unit, "description": SERIES[name].description})
     coords = _coords(step, time)
     if any(v.ndim == 2 for v, _ in vals.values()):
         coords["component"] = ("component", list(COMPONENTS))
@@ -259,7 +263,8 @@ def _require(f, file: Path) -> None:
         attrs, derived = f["parameters"].attrs, f["parameters/derived"].attrs
         missing = [f"parameters@{k}" for k in ("nx", "ny", "nz") if k not in attrs]
         missing += [f"parameters/derived@{k}" for k in REQUIRED_DERIVED if k not in derived]
-    for parent, names, needed in (("observables", SERIES, SERIES),
+    required = [n for n in SERIES if n not in ZERO_IF_ABSENT]
+    for parent, names, needed in (("observables", SERIES, required),
                                   ("observables/bottom", FIELDS, FIELDS),
                                   ("particles/slider", SNAPSHOT, ("position", "velocity"))):
         group = f.get(parent)

@@ -18,7 +18,7 @@ if TYPE_CHECKING:
     from slipsim.model.parameters import SimulationConfig
 
 __all__ = ["Derived", "derive", "calibration_warnings", "rayleigh_speed", "stability_problem",
-           "required_base_length", "check_derived"]
+           "overcompression_problem", "required_base_length", "check_derived"]
 
 
 #: Memory a particle needs at the least (state arrays, neighbour and junction tables, output
@@ -26,8 +26,13 @@ __all__ = ["Derived", "derive", "calibration_warnings", "rayleigh_speed", "stabi
 BYTES_PER_PARTICLE = 1024
 #: Every integer of a run (steps, particle counts) is a 64-bit integer in the engine and file.
 INT_MAX = 2**63 - 1
+#: A junction shorter than this fraction of l0 has been driven through the base: the kernel
+#: stops the run (interactions/contacts.py), and a load whose landing would get there is refused.
+OVERCOMPRESSED = 0.5
 #: The settings most derived values come from (the lattice's stiffness, time scales, ...).
 _MATERIAL = "material.youngs_modulus, material.particle_mass, material.l0 / material.density"
+#: The settings of the normal load: gravity (g′) and the load applied on the top face.
+_LOAD = "load.gravity / load.compression, load.normal_force / load.pressure"
 
 
 def _unit(unit: str, source: str = _MATERIAL):
@@ -59,7 +64,11 @@ class Derived:
     dt_stable: float = _unit("s")
     vw: float = _unit("m/s", "piston.velocity")
     g: float = _unit("m/s^2", "load.gravity / load.compression")
-    compression: float = _unit("1", "load.gravity / load.compression")
+    #: the bottom junctions' static compression under the whole normal load, in l0
+    compression: float = _unit("1", _LOAD)
+    #: the largest compression on landing: the slider starts at rest drop_height above contact
+    #: and overshoots its static compression (docs/model.md, "Over-compression")
+    compression_peak: float = _unit("1", _LOAD + ", slider.drop_height")
     gravity_max: float = _unit("m/s^2")
     c_L: float = _unit("m/s")
     c_T: float = _unit("m/s")
@@ -76,8 +85,12 @@ class Derived:
     settle_steps: int = _unit("1", "run.settle_time")
     mass_total: float = _unit("kg", "material.particle_mass, slider.nx, slider.ny, slider.nz")
     weight: float = _unit("N", "load.gravity / load.compression")
-    #: the total normal load pressing the slider on the base (what friction coefficients divide by)
-    normal_load: float = _unit("N", "load.gravity / load.compression")
+    #: the load applied on the top face besides gravity (total), and its share per top particle
+    applied_load: float = _unit("N", "load.normal_force / load.pressure")
+    top_force: float = _unit("N", "load.normal_force / load.pressure, slider.nx, slider.ny")
+    #: the total normal load pressing the slider on the base (what friction coefficients
+    #: divide by): weight + applied_load
+    normal_load: float = _unit("N", _LOAD)
     #: when the piston starts to move (the end of run.settle_time; 0 without a piston)
     piston_start: float = _unit("s", "run.settle_time")
     #: simulated time of the whole run, steps × dt
@@ -143,8 +156,15 @@ def derive(cfg: "SimulationConfig") -> Derived:
         g = cfg.load.compression * kb * l0 / (nz * m0)
     else:
         g = cfg.load.gravity
-    compression = nz * m0 * g / (kb * l0)
+    # the applied load as pressure acts on the top face's nominal area nx·ny·l0²
+    ld = cfg.load
+    applied = (ld.normal_force if ld.normal_force is not None
+               else ld.pressure * nx * ny * l0 * l0 if ld.pressure is not None else 0.0)
+    # its compression a separate term: with no applied load, exactly the weight's
+    compression = nz * m0 * g / (kb * l0) + applied / (nx * ny * kb * l0)
     gravity_max = 0.1 * kb * l0 / (nz * m0)
+    drop = s.drop_height / l0
+    compression_peak = compression + math.sqrt(compression * compression + 2.0 * compression * drop)
 
     base_nx, base_ny = (cfg.base.length, cfg.base.width) if cfg.base.enabled else (0, 0)
     steps = cfg.run.steps if cfg.run.steps is not None else round(cfg.run.time / dt)
@@ -159,13 +179,15 @@ def derive(cfg: "SimulationConfig") -> Derived:
         tau=tau, dt=dt, omega_max=omega_max, omega_max_dt=omega_max * dt,
         gamma_max=gamma_max, dt_stable=dt_stable,
         vw=cfg.piston.velocity if cfg.piston.enabled else 0.0,
-        g=g, compression=compression, gravity_max=gravity_max,
+        g=g, compression=compression, compression_peak=compression_peak,
+        gravity_max=gravity_max,
         c_L=l0 * math.sqrt((k1 + 2.0 * k2) / m0), c_T=l0 * math.sqrt(k2 / m0),
         c_R=rayleigh_speed(k1, k2, l0, m0),
         nx=nx, ny=ny, nz=nz, n_slider=n_slider, n_bottom=nx * ny,
         base_nx=base_nx, base_ny=base_ny, n_base=base_nx * base_ny,
         steps=steps, settle_steps=round(cfg.run.settle_time / dt),
-        mass_total=mass_total, weight=weight, normal_load=weight,
+        mass_total=mass_total, weight=weight, applied_load=applied,
+        top_force=applied / (nx * ny), normal_load=weight + applied,
         piston_start=cfg.run.settle_time if cfg.piston.enabled else 0.0,
         run_time=steps * dt,
     )
@@ -180,6 +202,33 @@ def stability_problem(d: Derived) -> str | None:
             f"(2/ω_max = {2 / d.omega_max:.4g} s, less with damping; "
             f"omega_max*dt = {d.omega_max_dt:.3g}, damping rate {d.gamma_max:.3g}/s) "
             f"(got {d.dt:.4g})")
+
+
+def overcompression_problem(cfg: "SimulationConfig", d: Derived) -> str | None:
+    """Why the load would drive junctions through the base on landing (None when it does
+    not): the peak compression Δ + √(Δ² + 2Δ·h/l0) reaches 1 − OVERCOMPRESSED.  The message
+    names the load's keys as given and the largest value of them that fits."""
+    limit = 1.0 - OVERCOMPRESSED
+    if not cfg.base.enabled or d.compression_peak < limit:
+        return None
+    # Δ + √(Δ² + 2Δη) = L  ⇔  Δ = L² / (2 (L + η)), η = h/l0; the load is ∝ Δ
+    fits = limit * limit / (2.0 * (limit + cfg.slider.drop_height / d.l0))
+    ld, n_max = cfg.load, fits / d.compression * d.normal_load
+    if d.applied_load > 0 and n_max > d.weight:
+        key, unit, got = (("normal_force", "N", ld.normal_force) if ld.normal_force is not None
+                          else ("pressure", "Pa", ld.pressure))
+        scale = 1.0 if key == "normal_force" else 1.0 / (d.nx * d.ny * d.l0 * d.l0)
+        most = f"load.{key}: must be < {(n_max - d.weight) * scale:.4g} {unit}"
+    else:  # gravity alone is too heavy: the most it may be without a load on the top face
+        got = ld.compression if ld.compression is not None else ld.gravity
+        most = (f"load.compression: must be < {fits:.4g}" if ld.compression is not None
+                else f"load.gravity: must be < {n_max / d.mass_total:.4g} m/s^2")
+        if d.applied_load > 0:
+            most += " with no load on the top face"
+    return (f"{most} so that no junction is driven below {OVERCOMPRESSED:g}·l0 on landing "
+            f"(peak compression Δ + √(Δ² + 2Δ·h/l0) = {d.compression_peak:.3g} for the static "
+            f"Δ = {d.compression:.3g}, slider.drop_height h = {cfg.slider.drop_height:g} m) "
+            f"(got {got:g})")
 
 
 def check_derived(d: Derived) -> None:
@@ -269,9 +318,14 @@ def calibration_warnings(cfg: "SimulationConfig", d: Derived) -> list[str]:
         w.append(f"contact.kb_ratio = {kb_r:g}: kb/k1 should lie in [0.9, 1] (thesis eq. 6.2)")
     if piston_on and not 0.9 <= kw_r <= 1.0:
         w.append(f"piston.kw_ratio = {kw_r:g}: kw/k1 should lie in [0.9, 1] (thesis eq. 6.6)")
-    if base_on and d.compression > 0.1:
+    if base_on and d.compression > 0.1 and d.applied_load == 0:
         w.append(
             f"load: g' = {d.g:.4g} m/s^2 above g'_max = {d.gravity_max:.4g} m/s^2, "
+            f"contact compression {d.compression:.3g} > 0.1 (thesis eqs. 6.4-6.5)"
+        )
+    elif base_on and d.compression > 0.1:
+        w.append(
+            f"load: weight {d.weight:.4g} N plus {d.applied_load:.4g} N on the top face, "
             f"contact compression {d.compression:.3g} > 0.1 (thesis eqs. 6.4-6.5)"
         )
     if d.dt > d.tau / 5.0 * (1 + 1e-12):

@@ -78,3 +78,11 @@ def trailing_face(positions: np.ndarray, l0: float) -> np.ndarray:
     """Particles the piston pushes: initial x within 0.25·l0 of the minimum (thesis ``find_wall``)."""
     x = positions[:, 0]
     return (x - x.min()) < 0.25 * l0
+
+
+def band_layers(nz: int, z_min: float | None = None, z_max: float | None = None) -> range:
+    """The layers ``iz`` with z_min ≤ iz ≤ z_max (layer iz sits iz·l0 above the bottom
+    layer; None: no bound): the piston's band (``piston.z_min``, ``piston.z_max``)."""
+    lo = 0 if z_min is None else math.ceil(z_min)
+    hi = nz - 1 if z_max is None else min(math.floor(z_max), nz - 1)
+    return range(lo, hi + 1)

@@ -17,7 +17,14 @@ import tomli_w
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from slipsim.errors import ConfigError
-from slipsim.model.derived import INT_MAX, check_derived, derive, stability_problem
+from slipsim.model.derived import (
+    INT_MAX,
+    check_derived,
+    derive,
+    overcompression_problem,
+    stability_problem,
+)
+from slipsim.model.lattice import band_layers
 
 __all__ = [
     "SliderConfig", "MaterialConfig", "DampingConfig", "BaseConfig", "ContactConfig",
@@ -40,6 +47,8 @@ _EXCLUSIVE = {
     ("material", "density"): ("material", "l0"),
     ("load", "gravity"): ("load", "compression"),
     ("load", "compression"): ("load", "gravity"),
+    ("load", "normal_force"): ("load", "pressure"),
+    ("load", "pressure"): ("load", "normal_force"),
     ("run", "steps"): ("run", "time"),
     ("run", "time"): ("run", "steps"),
 }
@@ -128,16 +137,35 @@ class PistonConfig(_Section):
     velocity: float = Field(0.1, ge=0)
     kw_ratio: float = Field(1.0, gt=0, le=10)
     gap: float = Field(0.0, ge=0)
+    # the band of the trailing face the piston pushes, in l0 above the bottom layer
+    # (None: from the bottom layer / up to the top one); checked against slider.nz below
+    z_min: float | None = Field(None, ge=0)
+    z_max: float | None = Field(None, ge=0)
+
+    @model_validator(mode="after")
+    def _band_ordered(self) -> "PistonConfig":
+        if self.z_min is not None and self.z_max is not None and self.z_min > self.z_max:
+            raise ValueError(f"piston.z_min, piston.z_max: z_min must be ≤ z_max "
+                             f"(got z_min = {self.z_min:g}, z_max = {self.z_max:g})")
+        return self
 
 
 class LoadConfig(_Section):
     gravity: float | None = Field(None, ge=0)
     compression: float | None = Field(None, ge=0, lt=0.5)
+    # a load on the top face, besides gravity: the total force (N) or a pressure (Pa) on
+    # the top face's nominal area nx·ny·l0²; neither: no applied load
+    normal_force: float | None = Field(None, ge=0)
+    pressure: float | None = Field(None, ge=0)
 
     @model_validator(mode="before")
     @classmethod
     def _gravity_or_compression(cls, data: Any) -> Any:
-        return _one_of(data, "gravity", "compression", "load", ("gravity", EARTH_GRAVITY))
+        data = _one_of(data, "gravity", "compression", "load", ("gravity", EARTH_GRAVITY))
+        if (isinstance(data, dict) and data.get("normal_force") is not None
+                and data.get("pressure") is not None):
+            raise ValueError("load: give either normal_force or pressure, not both")
+        return data
 
 
 class IntegratorConfig(_Section):
@@ -187,7 +215,17 @@ class SimulationConfig(_Section):
             raise ValueError(f"base.length: must be ≥ slider.nx = {s.nx} (got {b.length})")
         if b.enabled and b.width < s.ny:
             raise ValueError(f"base.width: must be ≥ slider.ny = {s.ny} (got {b.width})")
-
+        p, top = self.piston, s.nz - 1
+        # layer iz sits iz·l0 above the bottom layer: a band within [0, nz − 1] holding one
+        for name in ("z_min", "z_max"):
+            v = getattr(p, name)
+            if v is not None and v > top:
+                raise ValueError(f"piston.{name}: must be in [0, {top}] l0 above the bottom "
+                                 f"layer (slider.nz = {s.nz}) (got {v:g})")
+        if not band_layers(s.nz, p.z_min, p.z_max):
+            lo, hi = p.z_min or 0.0, top if p.z_max is None else p.z_max
+            raise ValueError(f"piston.z_min, piston.z_max: the band [{lo:g}, {hi:g}] l0 holds "
+                             f"no layer of the slider (layers at 0, 1, …, {top} l0)")
         return self
 
 
@@ -221,6 +259,9 @@ def validate_config(raw: dict[str, Any]) -> SimulationConfig:
                           "material.density: must give finite derived parameters "
                           f"(got {exc})") from None
     check_derived(d)
+    overcompressed = overcompression_problem(cfg, d)
+    if overcompressed is not None:
+        raise ConfigError(overcompressed)
     unstable = stability_problem(d)
     if unstable is not None and not cfg.integrator.allow_unstable:
         raise ConfigError(f"{unstable}; set integrator.allow_unstable = true to run anyway")

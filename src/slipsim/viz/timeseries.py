@@ -25,7 +25,7 @@ from slipsim.viz.style import caption, label, new_figure, styled
 
 ENERGY_TERMS = (("energy_kinetic", "kinetic"), ("energy_springs", "springs"),
                 ("energy_contacts", "junctions"), ("energy_piston", "piston spring"),
-                ("energy_gravity", "gravity"))
+                ("energy_gravity", "gravity"), ("energy_load", "top load"))
 
 
 def _series(run, window):
