@@ -143,3 +143,51 @@ def test_a_run_file_without_the_load_energy_reads_it_as_zero(tmp_path):
     run = open_run(tmp_path)
     np.testing.assert_array_equal(run.series.energy_load.values, np.zeros(4))
     assert run.series.energy_load.attrs["unit"] == "J"
+
+
+# ---------------------------------------------------------------- over-compression
+
+
+def most_that_fits(message: str) -> float:
+    """The bound of 'load.<key>: must be < X ...'."""
+    return float(message.split("must be < ")[1].split()[0])
+
+
+def test_the_thesis_preset_at_100x100x40_is_refused_naming_the_gravity_that_fits():
+    # static Δ = 0.47: it ran and blew up at step 134 on landing before this rule
+    big = ("slider.nx=100", "slider.ny=100", "slider.nz=40")
+    msg = error_of(*big, source="thesis")
+    assert msg.startswith("load.gravity: must be < ") and "m/s^2" in msg and "(got 100000)" in msg
+    g = most_that_fits(msg)
+    assert derive(load_config("thesis", [*big, f"load.gravity={g * 0.999}"])).compression_peak < 0.5
+    error_of(*big, f"load.gravity={g * 1.001}", source="thesis")
+
+
+@pytest.mark.parametrize("key, unit", [("normal_force", "N"), ("pressure", "Pa"),
+                                       ("compression", "")])
+def test_an_overcompressing_load_is_refused_with_the_most_of_its_key_that_fits(key, unit):
+    huge = {"normal_force": 1e6, "pressure": 1e10, "compression": 0.4}[key]
+    msg = error_of(*SMALL, f"load.{key}={huge}", "slider.drop_height=0.001")
+    assert msg.startswith(f"load.{key}: must be < ") and f"{unit} so that no junction" in msg
+    most = most_that_fits(msg)
+    load_config(None, [*SMALL, f"load.{key}={most * 0.999}", "slider.drop_height=0.001"])
+    error_of(*SMALL, f"load.{key}={most * 1.001}", "slider.drop_height=0.001")
+
+
+def test_a_weight_too_heavy_by_itself_is_refused_naming_gravity_even_with_a_top_load():
+    msg = error_of(*SMALL, "load.gravity=1e6", "load.normal_force=1")
+    assert msg.startswith("load.gravity: must be < ") and "with no load on the top face" in msg
+
+
+def test_without_a_base_any_load_runs():
+    load_config(None, [*SMALL, "base.enabled=false", "load.normal_force=1e9"])
+
+
+def test_presets_examples_and_bench_cases_pass_the_overcompression_rule():
+    from pathlib import Path
+
+    from slipsim.bench.cases import STANDARD_CASES, case_config
+    for path in sorted((Path(__file__).resolve().parents[2] / "examples").glob("*.toml")):
+        assert derive(load_config(path)).compression_peak < 0.5, path.name
+    for case in STANDARD_CASES:
+        assert derive(case_config(case)).compression_peak < 0.5

@@ -29,6 +29,10 @@ INT_MAX = 2**63 - 1
 #: A junction shorter than this fraction of l0 has been driven through the base: the kernel
 #: stops the run (interactions/contacts.py), and a load whose landing would get there is refused.
 OVERCOMPRESSED = 0.5
+#: How far (in l0) the bottom layer falls when it slides off the base sites it starts on into
+#: the hollows between four of them: from l0 above a site to where the four junctions form,
+#: √½·l0 above the base plane (docs/model.md, "Over-compression").
+HOLLOW_DROP = 1.0 - math.sqrt(0.5)
 #: The settings most derived values come from (the lattice's stiffness, time scales, ...).
 _MATERIAL = "material.youngs_modulus, material.particle_mass, material.l0 / material.density"
 #: The settings of the normal load: gravity (g′) and the load applied on the top face.
@@ -66,8 +70,10 @@ class Derived:
     g: float = _unit("m/s^2", "load.gravity / load.compression")
     #: the bottom junctions' static compression under the whole normal load, in l0
     compression: float = _unit("1", _LOAD)
-    #: the largest compression on landing: the slider starts at rest drop_height above contact
-    #: and overshoots its static compression (docs/model.md, "Over-compression")
+    #: the fall onto the junctions on landing, in l0: slider.drop_height plus HOLLOW_DROP
+    landing_fall: float = _unit("1", "slider.drop_height")
+    #: the largest compression on landing, Δ + √(Δ² + 2Δ·landing_fall): the fall's energy
+    #: taken up by the junctions (docs/model.md, "Over-compression")
     compression_peak: float = _unit("1", _LOAD + ", slider.drop_height")
     gravity_max: float = _unit("m/s^2")
     c_L: float = _unit("m/s")
@@ -163,8 +169,8 @@ def derive(cfg: "SimulationConfig") -> Derived:
     # its compression a separate term: with no applied load, exactly the weight's
     compression = nz * m0 * g / (kb * l0) + applied / (nx * ny * kb * l0)
     gravity_max = 0.1 * kb * l0 / (nz * m0)
-    drop = s.drop_height / l0
-    compression_peak = compression + math.sqrt(compression * compression + 2.0 * compression * drop)
+    fall = s.drop_height / l0 + HOLLOW_DROP
+    compression_peak = compression + math.sqrt(compression * compression + 2.0 * compression * fall)
 
     base_nx, base_ny = (cfg.base.length, cfg.base.width) if cfg.base.enabled else (0, 0)
     steps = cfg.run.steps if cfg.run.steps is not None else round(cfg.run.time / dt)
@@ -179,7 +185,7 @@ def derive(cfg: "SimulationConfig") -> Derived:
         tau=tau, dt=dt, omega_max=omega_max, omega_max_dt=omega_max * dt,
         gamma_max=gamma_max, dt_stable=dt_stable,
         vw=cfg.piston.velocity if cfg.piston.enabled else 0.0,
-        g=g, compression=compression, compression_peak=compression_peak,
+        g=g, compression=compression, landing_fall=fall, compression_peak=compression_peak,
         gravity_max=gravity_max,
         c_L=l0 * math.sqrt((k1 + 2.0 * k2) / m0), c_T=l0 * math.sqrt(k2 / m0),
         c_R=rayleigh_speed(k1, k2, l0, m0),
@@ -206,13 +212,14 @@ def stability_problem(d: Derived) -> str | None:
 
 def overcompression_problem(cfg: "SimulationConfig", d: Derived) -> str | None:
     """Why the load would drive junctions through the base on landing (None when it does
-    not): the peak compression Δ + √(Δ² + 2Δ·h/l0) reaches 1 − OVERCOMPRESSED.  The message
+    not): the peak compression Δ + √(Δ² + 2Δ·η) reaches 1 − OVERCOMPRESSED, η the
+    landing fall in l0 (drop height and the drop into the hollows of the base).  The message
     names the load's keys as given and the largest value of them that fits."""
     limit = 1.0 - OVERCOMPRESSED
     if not cfg.base.enabled or d.compression_peak < limit:
         return None
-    # Δ + √(Δ² + 2Δη) = L  ⇔  Δ = L² / (2 (L + η)), η = h/l0; the load is ∝ Δ
-    fits = limit * limit / (2.0 * (limit + cfg.slider.drop_height / d.l0))
+    # Δ + √(Δ² + 2Δη) = L  ⇔  Δ = L² / (2 (L + η)); the load is ∝ Δ
+    fits = limit * limit / (2.0 * (limit + d.landing_fall))
     ld, n_max = cfg.load, fits / d.compression * d.normal_load
     if d.applied_load > 0 and n_max > d.weight:
         key, unit, got = (("normal_force", "N", ld.normal_force) if ld.normal_force is not None
@@ -226,8 +233,9 @@ def overcompression_problem(cfg: "SimulationConfig", d: Derived) -> str | None:
         if d.applied_load > 0:
             most += " with no load on the top face"
     return (f"{most} so that no junction is driven below {OVERCOMPRESSED:g}·l0 on landing "
-            f"(peak compression Δ + √(Δ² + 2Δ·h/l0) = {d.compression_peak:.3g} for the static "
-            f"Δ = {d.compression:.3g}, slider.drop_height h = {cfg.slider.drop_height:g} m) "
+            f"(peak compression Δ + √(Δ² + 2Δ·η) = {d.compression_peak:.3g} for the static "
+            f"Δ = {d.compression:.3g} and a fall η = {d.landing_fall:.3g} l0: "
+            f"slider.drop_height and {HOLLOW_DROP:.3f} l0 into the hollows of the base) "
             f"(got {got:g})")
 
 
