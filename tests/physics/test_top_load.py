@@ -25,7 +25,8 @@ def run(*overrides, every):
 
 
 @pytest.mark.parametrize("piston", [("piston.velocity=0.5", "piston.z_min=1"),
-                                    ("piston.enabled=false",)], ids=["pushed-at-a-height", "at-rest"])
+                                    ("piston.enabled=false",)],
+                         ids=["pushed-at-a-height", "at-rest"])
 def test_energy_budget_closes_with_a_load_on_the_top_face(piston):
     # ΔE_mech = W_piston − E_dissipated with the load's potential f Σ z_top in E_mech, to the
     # tolerance of the budget test without a load (test_validation.py)

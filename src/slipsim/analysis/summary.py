@@ -150,7 +150,8 @@ def analyze(run, window: tuple[float, float] | None = None, params: Parameters =
     if whole is not None:  # no piston force to measure friction by, no sliding
         skipped["mu_static"] = skipped["steady_state_time"] = skipped["mu_kinetic"] = whole
     if load <= 0:
-        skipped["mu_static"] = skipped["mu_kinetic"] = "no normal load (load.gravity = 0): mu = F/N undefined"
+        skipped["mu_static"] = skipped["mu_kinetic"] = (
+            "no normal load (load.gravity = 0, no load.normal_force): mu = F/N undefined")
     out: dict = {
         "run": str(run.path),
         "shape": list(run.shape),

@@ -22,7 +22,6 @@ ERR_JUNCTION_TABLE_FULL = 4
 ERR_BROKEN_TABLE_FULL = 5
 
 
-
 @law
 def junction_force(dx, dy, dz, kb, l0):
     """Elastic force on the slider particle and the spring's length, for d = r_base − r_i."""
