@@ -191,3 +191,7 @@ def test_presets_examples_and_bench_cases_pass_the_overcompression_rule():
         assert derive(load_config(path)).compression_peak < 0.5, path.name
     for case in STANDARD_CASES:
         assert derive(case_config(case)).compression_peak < 0.5
+
+
+def test_an_enormous_load_gets_the_overcompression_message_not_an_overflow():
+    assert error_of("load.normal_force=1e300").startswith("load.normal_force: must be < ")

@@ -170,7 +170,8 @@ def derive(cfg: "SimulationConfig") -> Derived:
     compression = nz * m0 * g / (kb * l0) + applied / (nx * ny * kb * l0)
     gravity_max = 0.1 * kb * l0 / (nz * m0)
     fall = s.drop_height / l0 + HOLLOW_DROP
-    compression_peak = compression + math.sqrt(compression * compression + 2.0 * compression * fall)
+    # √(Δ² + 2Δη) as √Δ·√(Δ + 2η): no overflow for a huge load (refused below, not as inf)
+    compression_peak = compression + math.sqrt(compression) * math.sqrt(compression + 2.0 * fall)
 
     base_nx, base_ny = (cfg.base.length, cfg.base.width) if cfg.base.enabled else (0, 0)
     steps = cfg.run.steps if cfg.run.steps is not None else round(cfg.run.time / dt)
