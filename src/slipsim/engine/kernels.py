@@ -35,7 +35,6 @@ from ..interactions.contacts import (
     OVERCOMPRESSED,
     junction_force,
 )
-from ..interactions.load import load_force
 from ..interactions.piston import piston_force, wall_position, wall_speed
 from ..interactions.springs import spring_damper
 from ..model.lattice import NN_HALF, NN_OFFSETS, NNN_HALF, NNN_OFFSETS
@@ -381,6 +380,7 @@ def advance(pos, vel, step0, nsteps, integrator, box, springs, piston, load, bas
     pad = (pos.shape[2] - n) // 2
     dt = integrator.dt
     base_on = base.position.shape[0] > 0
+    top, f_top = load.first, load.f
     for s in range(nsteps):
         step = step0 + s
         cur = step % 2
@@ -428,16 +428,22 @@ def advance(pos, vel, step0, nsteps, integrator, box, springs, piston, load, bas
                 f[0] + contact_force[0, u], f[1] + contact_force[1, u],
                 f[2] + contact_force[2, u], f[3] - eta_b * vxi, f[4] - eta_b * vyi,
                 f[5] - eta_b * vzi, push[u], integrator, box)
-        # 4. every other layer, the top one under the load (f[2] − 0.0 is f[2] exactly:
-        #    no load changes no bit)
-        for i in prange(nb, n):
+        # 4. every other layer: those between, then the top one under the load (a loop of
+        #    its own, so that the others run as without a load; f[2] − 0.0 is f[2] exactly)
+        for i in prange(nb, top):
             a = pad + i
             u = np.uint64(i)
             f = _lattice_force(px, py, pz, ux, uy, uz, a, mask[u], springs)
             power[u], invalid[u] = _kick_drift(
                 px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, a,
-                f[0], f[1], f[2] - load_force(i, load.first, load.f), f[3], f[4], f[5],
-                push[u], integrator, box)
+                f[0], f[1], f[2], f[3], f[4], f[5], push[u], integrator, box)
+        for i in prange(top, n):
+            a = pad + i
+            u = np.uint64(i)
+            f = _lattice_force(px, py, pz, ux, uy, uz, a, mask[u], springs)
+            power[u], invalid[u] = _kick_drift(
+                px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, a,
+                f[0], f[1], f[2] - f_top, f[3], f[4], f[5], push[u], integrator, box)
         # 5. sums in index order, and the checks
         damping_power = _ordered_sum(power, 0, n)
         loss = _ordered_sum(break_loss, 0, nb) if base_on else 0.0

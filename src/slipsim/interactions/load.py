@@ -4,19 +4,13 @@ The configuration gives the total force (``load.normal_force``) or a pressure on
 top face's nominal area (``load.pressure``); ``derive`` shares it equally among the
 nx·ny top-layer particles (``Derived.top_force``).  A constant force is conservative:
 its potential energy is ``f Σ z`` over the top layer, zero at the base plane like
-gravity's, and it joins the energy budget as ``energy_load``.
+gravity's, and it joins the energy budget as ``energy_load``.  As for gravity, the
+kernel adds the constant force itself (``engine/kernels.py`` ``advance``: the top
+layer has a loop of its own); ``engine/system.py`` builds its input ``Load``.
 """
 from __future__ import annotations
 
 import numpy as np
-
-from .._jit import law
-
-
-@law
-def load_force(i, first, f):
-    """The load's −z force on particle ``i``: ``f`` on the top layer (i ≥ first), else 0."""
-    return f if i >= first else 0.0   # a select: keeps the particle loop vectorised
 
 
 def forces_reference(n: int, first: int, f: float) -> np.ndarray:
