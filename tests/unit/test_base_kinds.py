@@ -268,3 +268,15 @@ def test_skipping_the_search_is_exact_on_the_other_kinds(overrides):
     a, b = skipping.system.state_arrays(), searching.system.state_arrays()
     for name in ("pos", "vel", "table.base", "contacts.force", "totals.acc"):
         assert np.array_equal(a[name], b[name]), name
+
+
+def test_a_base_spacing_past_sqrt2_is_warned_about_as_a_base_a_particle_can_sink_into():
+    from slipsim.model.derived import calibration_warnings, derive
+
+    def spacing_warnings(spacing):
+        cfg = load_config("thesis", ["base.kind='incommensurate'", f"base.spacing={spacing}"])
+        return [w for w in calibration_warnings(cfg, derive(cfg)) if w.startswith("base.spacing")]
+
+    # over the middle of four sites s apart a particle is s/√2 away: beyond l0 when s > √2
+    assert spacing_warnings(1.42) and "1 l0 from each" in spacing_warnings(1.42)[0]
+    assert spacing_warnings(1.41) == []

@@ -416,6 +416,14 @@ def calibration_warnings(cfg: "SimulationConfig", d: Derived) -> list[str]:
             f"base.width = {width} ≤ ny = {d.ny}: the base should be wider than "
             "the slider (thesis §6.7)"
         )
+    spacing = cfg.base.spacing
+    if base_on and spacing is not None and spacing > math.sqrt(2.0):
+        # junctions reach l0: the middle of a square of four sites must be within it
+        w.append(
+            f"base.spacing = {spacing:g} > √2: a bottom particle over the middle of four base "
+            f"particles is {spacing / math.sqrt(2.0):.3g} l0 from each, beyond a junction's "
+            "reach l0, and can sink into the base"
+        )
     unstable = stability_problem(d)
     if unstable is not None:
         w.append(f"{unstable}: the integration is unstable (allowed by integrator.allow_unstable)")

@@ -103,5 +103,7 @@ def _figures(out: Path, time: float) -> list[str]:
     for label in ("lattice", "self-affine H=0.8 rms=0.2", "incommensurate spacing=1.618"):
         run = open_run(out / "runs" / label.replace("=", "_"))
         name = label.replace(" ", "_").replace("=", "").replace(".", "")
-        makers[f"velocity_{name}"] = lambda viz, run=run: viz.velocity(run, zoom=last)
+        makers[f"interfaces_velocity_{name}"] = lambda viz, run=run: viz.velocity(run, zoom=last)
+        if label != "lattice":
+            makers[f"interfaces_base_{name}"] = lambda viz, run=run: viz.base_map(run)
     return save_figures(out, makers)
