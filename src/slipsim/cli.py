@@ -238,6 +238,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _error(args, text, 3 if exc.errno in NO_SPACE else 2)
     except KeyboardInterrupt:
         return _error(args, "interrupted", 130, prefix="slipsim: ")
+    except Exception as exc:
+        if _caused_by_interrupt(exc):  # e.g. Ctrl-C inside an import, wrapped by the library
+            return _error(args, "interrupted", 130, prefix="slipsim: ")
+        raise
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
@@ -245,6 +249,17 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _terminate(signum, frame):
     raise KeyboardInterrupt
+
+
+def _caused_by_interrupt(exc: BaseException) -> bool:
+    """Whether a KeyboardInterrupt is in the chain of causes of ``exc``."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
 
 
 def _is_stdout(exc: OSError) -> bool:

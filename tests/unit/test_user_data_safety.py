@@ -278,3 +278,19 @@ def test_run_into_a_read_only_file_system_is_one_line_exit_2(tmp_path, capsys):
             assert line.startswith("slipsim: error: --out: cannot ") and "Read-only" in line, line
     finally:
         subprocess.run(["umount", str(mnt)], check=True)
+
+
+def test_an_interrupt_a_library_wraps_in_another_error_still_exits_130(monkeypatch, capsys):
+    # SIGTERM during matplotlib's import surfaces as a RuntimeError from a class body
+    import slipsim.cli as cli
+
+    def wrapped(args):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as exc:
+            raise RuntimeError("Error calling __set_name__") from exc
+
+    monkeypatch.setitem(cli.COMMANDS, "info", cli.COMMANDS["info"]._replace(run=wrapped))
+    assert cli.main(["info", "thesis"]) == 130
+    err = capsys.readouterr().err
+    assert "interrupted" in err and "Traceback" not in err
