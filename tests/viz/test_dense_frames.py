@@ -42,3 +42,31 @@ def test_spacetime_cells_follow_the_recorded_frame_times(dense_run):
     mesh = fig.axes[0].collections[0]
     edges = mesh.get_coordinates()[0, :, 0]  # (x edges, t edges) grid: the time edges
     np.testing.assert_allclose(edges, cell_edges(t))
+
+
+def test_plot_adds_a_spacetime_diagram_of_the_longest_slip_recorded_densely(dense_run, tmp_path):
+    from slipsim.cli import main
+    from slipsim.viz.data import longest_slip_window
+
+    t0, t1 = longest_slip_window(dense_run)
+    steps = dense_run.fields.step.values
+    inside = steps[(dense_run.fields.time.values >= t0) & (dense_run.fields.time.values <= t1)]
+    # the frame before the slip, then only dense frames (10 steps apart), ended before the run
+    assert np.all(np.diff(inside)[1:] <= 10) and inside[-1] < steps[-1] and inside.size >= 3
+    # no burst of dense frames that ended before the run's last frame is longer
+    marks = "".join("d" if g else "." for g in np.diff(steps) <= 10)
+    ended = marks.split(".")[:-1] if marks.endswith("d") else marks.split(".")
+    assert inside.size - 1 == max(len(b) for b in ended)
+    assert main(["plot", str(dense_run.path), "--figure", "spacetime", "--out", str(tmp_path),
+                 "--quiet"]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["spacetime.png", "spacetime_longest_slip.png"]
+
+
+def test_a_run_without_dense_frames_has_no_longest_slip_window(tmp_path):
+    import slipsim
+    from slipsim.viz.data import longest_slip_window
+
+    out = tmp_path / "run"
+    slipsim.run(load_config("thesis", ["run.steps=400", "output.field_every=100",
+                                       "output.field_every_slipping=0"]), out)
+    assert longest_slip_window(slipsim.open_run(out)) is None

@@ -111,7 +111,7 @@ def add_plot_arguments(p: argparse.ArgumentParser) -> None:
 def _draw(name, run, args, w, zoom):
     """[(file stem, Figure)] of figure ``name``; ``w``, ``zoom``: (t0, t1) or None."""
     from slipsim import viz
-    from slipsim.viz.data import frames_at
+    from slipsim.viz.data import frames_at, longest_slip_window
 
     if name == "system":
         return [(f"system_t{float(f.get_label()):.6f}", f)
@@ -130,7 +130,11 @@ def _draw(name, run, args, w, zoom):
             "normal-force": viz.normal_force}.get(name)
     if draw is not None:
         return [(name, draw(run, w))]
-    return [(name, viz.spacetime(run, window=w))]
+    drawn = [(name, viz.spacetime(run, window=w))]
+    slip = longest_slip_window(run) if w is None else None
+    if slip is not None:  # a slip lasts ms: at the scale of the run it is a line
+        drawn.append((f"{name}_longest_slip", viz.spacetime(run, window=slip)))
+    return drawn
 
 
 def run_plot(args) -> int:

@@ -187,6 +187,25 @@ def color_limits(values, signed: bool = False) -> tuple[float, float]:
     return lo, hi
 
 
+def longest_slip_window(run) -> tuple[float, float] | None:
+    """(t0, t1) of the longest slip recorded densely (``output.field_every_slipping``) that
+    ended before the run did (the last of equals): from the frame before its first dense
+    frame to its last one; None when the run has no such slip."""
+    every = run.config.get("output", {}).get("field_every_slipping", 0)
+    steps, times = run.fields.step.values, run.fields.time.values
+    if not every or steps.size < 3:
+        return None
+    dense = np.diff(steps) <= every  # the interval after each frame
+    # the bursts: runs of dense intervals; a burst reaching the last frame may not have ended
+    starts = np.flatnonzero(dense & ~np.r_[False, dense[:-1]])
+    ends = np.flatnonzero(dense & ~np.r_[dense[1:], False]) + 1
+    done = ends < steps.size - 1
+    if not done.any():
+        return None
+    length = np.where(done, ends - starts, -1)
+    i = len(length) - 1 - int(np.argmax(length[::-1]))
+    return float(times[max(starts[i] - 1, 0)]), float(times[ends[i]])
+
 
 def cell_edges(coords) -> np.ndarray:
     """The n + 1 edges of the cells of n samples (frame times, lattice x), for
