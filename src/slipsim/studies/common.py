@@ -18,6 +18,7 @@ __all__ = [
     "Row",
     "simulate",
     "sweep",
+    "member_dir",
     "event_counts",
     "events_cell",
     "markdown_table",
@@ -87,6 +88,11 @@ def simulate(preset: str, overrides: list[str], out: Path, *, force: bool, quiet
     return open_run(out)
 
 
+def member_dir(out: Path, label: str) -> Path:
+    """Where :func:`sweep` runs the member ``label`` ("" is the baseline)."""
+    return out / (label or "baseline").replace("=", "_")
+
+
 def sweep(
     preset: str,
     common: list[str],
@@ -109,7 +115,7 @@ def sweep(
     results = {}
     for i, (label, extra) in enumerate(variants.items(), 1):
         name = label or "baseline"
-        where = out / name.replace("=", "_")
+        where = member_dir(out, label)
         stopped = None
         try:
             run = simulate(preset, common + extra, where, force=force, quiet=quiet,

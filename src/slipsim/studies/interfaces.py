@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from slipsim.analysis.summary import fmt
-from slipsim.studies.common import markdown_table, save_figures, sweep, write_outputs
+from slipsim.studies.common import markdown_table, member_dir, save_figures, sweep, write_outputs
 from slipsim.studies.steady import base_for
 from slipsim.studies.steady import measure as steady_measure
 
@@ -101,7 +101,7 @@ def _figures(out: Path, time: float) -> list[str]:
     last = (time - 0.3, time)
     makers = {}
     for label in ("lattice", "self-affine H=0.8 rms=0.2", "incommensurate spacing=1.618"):
-        run = open_run(out / "runs" / label.replace("=", "_"))
+        run = open_run(member_dir(out / "runs", label))
         name = label.replace(" ", "_").replace("=", "").replace(".", "")
         makers[f"interfaces_velocity_{name}"] = lambda viz, run=run: viz.velocity(run, zoom=last)
         if label != "lattice":
