@@ -1,0 +1,192 @@
+"""The table of a sweep: one row per member, its parameters, its status and what
+:func:`~slipsim.analysis.summary.analyze` measured.
+
+- ``collect(directory)`` — the table of ``directory`` (a ``slipsim sweep --out``
+  directory) as a :class:`pandas.DataFrame`, rows in the order of ``sweep.json``'s members;
+- ``write_results(directory)`` — the same, written to ``directory/results.parquet`` and
+  ``directory/results.csv`` (each atomically: a temporary file renamed), and returned.
+
+Columns: ``id``, ``seed``, ``replica``, one per swept key (named as the key, e.g.
+``damping.q``, with the values' TOML types; a key whose values mix kinds, or are arrays or
+tables, holds their JSON text), ``status``, ``message``, ``exit_code`` (the member's own
+``status.json`` where it has one, since the manifest may lag behind a killed driver; else
+``sweep.json``'s), then :data:`QUANTITIES`, as floats.
+
+Each quantity's name is its path in ``summary.json``, and the path is how it is read
+(:func:`quantity`): ``a.b`` is ``summary["a"]["b"]``; where the path meets a list,
+``count`` is the list's length, a number its item of that index (``peaks.0``: the
+first-ranked peak), and ``FIELD.mean`` / ``FIELD.count`` the mean of that field over the
+items (those without a value left out) / the number of items where it is true.  A boolean
+is 1.0 or 0.0.  Absent, null or non-finite values, every quantity of a member not ``done``,
+and those of a member whose ``summary.json`` is missing or unreadable (a one-line warning)
+are NaN.
+"""
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+from slipsim.errors import ConfigError
+from slipsim.io.files import replacing
+
+__all__ = ["QUANTITIES", "MANIFEST", "collect", "manifest", "quantity", "write_results"]
+
+MANIFEST = "sweep.json"
+SUMMARY = "summary.json"
+STATUS = "status.json"
+
+#: The measured columns of the table, in order (see the module doc for how each is read).
+QUANTITIES = (
+    "mu_static",                                   # peak piston force / normal load
+    "static_friction.mu_max",
+    "static_friction.peak_time",
+    "static_friction.slip_time",                   # first global slip
+    "global_slip",
+    "steady_state_time.time",
+    "mu_kinetic.mean",
+    "mu_kinetic.std",
+    "mu_base",
+    "normal_load",
+    "cycle_period.com_velocity.period",
+    "cycle_period.com_velocity.uncertainty",
+    "cycle_period.contacts.period",
+    "cycle_period.contacts.uncertainty",
+    "frequencies.summed_normal_force.peaks.0.frequency",    # the dominant frequency
+    "frequencies.particle_normal_force.peaks.0.frequency",
+    "slip_events.count",
+    "slip_events.global_slip.count",
+    "slip_events.area_fraction.mean",
+    "slip_events.mean_slip.mean",
+    "fronts.count",
+    "fronts.whole_slider.count",
+    "fronts.speed.mean",                           # fronts with a fitted speed
+    "fronts.extent.mean",
+    "holds.count",
+    "holds.hold_time.mean",
+    "holds.delta_mu.mean",
+    "velocity_steps.count",
+    "velocity_steps.direct_effect.mean",
+    "velocity_steps.a.mean",
+    "velocity_steps.b.mean",
+    "velocity_steps.dc.mean",
+)
+
+
+def _number(value) -> float:
+    if isinstance(value, bool):
+        return float(value)
+    if isinstance(value, (int, float)) and math.isfinite(value):
+        return float(value)
+    return math.nan
+
+
+def _read(node, parts: list[str]) -> float:
+    if not parts:
+        return _number(node)
+    head, rest = parts[0], parts[1:]
+    if isinstance(node, dict):
+        return _read(node.get(head), rest)
+    if not isinstance(node, list):
+        return math.nan
+    if head == "count" and not rest:
+        return float(len(node))
+    if head.isdigit():
+        return _read(node[int(head)] if int(head) < len(node) else None, rest)
+    values = [_number(item.get(head)) if isinstance(item, dict) else math.nan for item in node]
+    if rest == ["count"]:
+        return float(sum(v == 1.0 for v in values))
+    if rest == ["mean"]:
+        finite = [v for v in values if not math.isnan(v)]
+        return sum(finite) / len(finite) if finite else math.nan
+    return math.nan
+
+
+def quantity(summary: dict | None, name: str) -> float:
+    """The quantity ``name`` (a dotted path, see the module doc) of an ``analyze`` result."""
+    return _read(summary, name.split("."))
+
+
+def manifest(directory) -> dict:
+    """``directory/sweep.json``; ConfigError (one line) when there is none or it is unreadable."""
+    path = Path(directory) / MANIFEST
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigError(f"{directory}: not a sweep directory (it has no {MANIFEST}; "
+                          "make one with slipsim sweep SWEEP.toml --out DIR)") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ConfigError(f"{path}: unreadable ({exc})") from None
+    if not isinstance(data, dict) or not isinstance(data.get("members"), list):
+        raise ConfigError(f"{path}: not a slipsim sweep manifest (no members list)")
+    return data
+
+
+def _json_file(path: Path, what: str) -> dict | None:
+    """The JSON object in ``path``; None (with a one-line warning unless the file is
+    absent and ``what`` is None) when it cannot be read."""
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+        if isinstance(data, dict):
+            return data
+        reason = "not a JSON object"
+    except FileNotFoundError:
+        reason = "missing"
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        reason = f"unreadable ({' '.join(str(exc).split())})"
+    if what is not None or reason != "missing":
+        print(f"warning: {path}: {reason}; {what or 'the manifest status is used'}", file=sys.stderr)
+    return None
+
+
+def _swept_column(values: list):
+    """The values of one swept key as they are, or as JSON text where they are not all
+    of one scalar kind (parquet needs one type per column)."""
+    kinds = {"number" if isinstance(v, (int, float)) and not isinstance(v, bool) else type(v)
+             for v in values if v is not None}
+    if len(kinds) <= 1 and not kinds & {list, dict}:
+        return values
+    return [None if v is None else json.dumps(v, sort_keys=True) for v in values]
+
+
+def collect(directory):
+    """The results table of sweep ``directory`` (see the module doc)."""
+    import pandas as pd
+
+    directory = Path(directory)
+    data = manifest(directory)
+    swept = list(data.get("swept", []))
+    rows = []
+    for member in data["members"]:
+        mdir = directory / "members" / str(member.get("id"))
+        status = _json_file(mdir / STATUS, None) or member
+        row = {"id": member.get("id"), "seed": member.get("seed"), "replica": member.get("replica")}
+        point = member.get("point") or {}
+        row.update({key: point.get(key) for key in swept})
+        row.update({k: status.get(k) for k in ("status", "message", "exit_code")})
+        summary = None
+        if row["status"] == "done":
+            summary = _json_file(mdir / SUMMARY, "its quantities are NaN")
+        row.update({name: quantity(summary, name) for name in QUANTITIES})
+        rows.append(row)
+    columns = ["id", "seed", "replica", *swept, "status", "message", "exit_code", *QUANTITIES]
+    frame = pd.DataFrame(rows, columns=columns)
+    for key in swept:
+        frame[key] = _swept_column(frame[key].tolist())
+    for key in ("seed", "replica", "exit_code"):  # integers, with a gap where unknown
+        frame[key] = frame[key].astype("Int64")
+    frame[list(QUANTITIES)] = frame[list(QUANTITIES)].astype(float)
+    return frame
+
+
+def write_results(directory):
+    """``collect(directory)`` written to ``directory/results.parquet`` and ``results.csv``
+    (each through a temporary file, so an old table is never left half-replaced)."""
+    directory = Path(directory)
+    frame = collect(directory)
+    with replacing(directory / "results.parquet") as tmp:
+        frame.to_parquet(tmp, engine="pyarrow", index=False)
+    with replacing(directory / "results.csv") as tmp:
+        frame.to_csv(tmp, index=False)
+    return frame
