@@ -201,19 +201,36 @@ def test_plot_of_categorical_values_and_of_a_single_replica(sweep, tmp_path):
 
 
 def _cli(*argv):
-    from slipsim.cli import build_parser
-
-    parser = build_parser()  # the sweep command is wired by the integrator: a parser of our own
+    """``slipsim sweep plot ARGV`` parsed (the integrator wires the command into slipsim.cli)."""
     import argparse
 
     p = argparse.ArgumentParser(prog="slipsim sweep plot")
     plot.add_arguments(p)
-    return p.parse_args(list(argv)), parser
+    return p.parse_args(list(argv))
+
+
+def test_figure_draws_the_mean_over_replicas_with_their_std_one_line_per_other_value(sweep):
+    directory, _, _ = sweep
+    table = collect(directory)
+    fig = plot.figure(table, "mu_static", "damping.q", list(SWEPT))
+    lines = fig.axes[0].containers
+    assert [c.get_label() for c in lines] == ["piston.velocity = 0.1", "piston.velocity = 0.2"]
+    for container, v in zip(lines, GRID["piston.velocity"]):
+        rows = table[(table["status"] == "done") & (table["piston.velocity"] == v)]
+        x, y = container.lines[0].get_data()
+        means = rows.groupby("damping.q")["mu_static"].mean().dropna()
+        np.testing.assert_array_equal(np.asarray(x, float), means.index)
+        np.testing.assert_allclose(np.asarray(y, float), means.to_numpy(), rtol=1e-15)
+    # q = 0.05, vw = 0.1: two replicas, so an error bar of their sample std
+    pair = table.loc[[0, 1], "mu_static"]
+    (bars,) = lines[0].lines[2]
+    low, high = bars.get_segments()[0][:, 1]
+    assert high - low == pytest.approx(2 * pair.std(ddof=1), rel=1e-12)
 
 
 def test_cli_plots_the_quantities_named(sweep, tmp_path, capsys):
     directory, _, _ = sweep
-    args, _ = _cli(str(directory), "--out", str(tmp_path), "--quantity", "fronts.count")
+    args = _cli(str(directory), "--out", str(tmp_path), "--quantity", "fronts.count")
     assert plot.run(args) == 0
     printed = capsys.readouterr().out.split()
     assert sorted(printed) == sorted(str(tmp_path / plot.file_name("fronts.count", k)) for k in SWEPT)
@@ -224,7 +241,7 @@ def test_cli_plots_the_quantities_named(sweep, tmp_path, capsys):
     ((), "not a sweep directory .*no sweep.json"),
 ])
 def test_cli_errors_are_one_line_config_errors(tmp_path, argv, message):
-    args, _ = _cli(str(tmp_path), *argv)
+    args = _cli(str(tmp_path), *argv)
     with pytest.raises(ConfigError, match=message) as err:
         plot.run(args)
     assert err.value.exit_code == 2 and "\n" not in str(err.value)

@@ -5,9 +5,11 @@
   finite value, written to ``out`` (default ``directory/figures``) as
   ``<quantity>_vs_<key>.png``; returns the files written.  x: the key's values (as
   categories where they are not all numbers); y: the mean over the replicas, with their
-  standard deviation as error bars (none with one replica); one line per combination of
+  sample standard deviation as error bars (none with one replica); one line per combination of
   the other swept keys' values (up to :data:`MAX_LINES`; with more, one line over all of
   them).  Members not ``done`` are left out and counted in the caption.
+- ``figure(table, quantity, key, swept)`` — one of them, as a Figure, from a
+  :func:`~slipsim.sweep.results.collect` table;
 - ``add_arguments(p)`` / ``run(args)`` — ``slipsim sweep plot DIR [--out FIGDIR]
   [--quantity NAME ...]``.
 """
@@ -22,7 +24,7 @@ from slipsim.errors import ConfigError
 from slipsim.sweep.results import QUANTITIES, collect, manifest
 from slipsim.viz.style import label, new_figure, save, styled
 
-__all__ = ["MAX_LINES", "add_arguments", "plot_sweep", "run"]
+__all__ = ["MAX_LINES", "add_arguments", "figure", "file_name", "plot_sweep", "run"]
 
 #: Most lines (combinations of the other swept keys) one figure draws apart.
 MAX_LINES = 6
@@ -57,7 +59,11 @@ def _excluded(table) -> str:
 
 
 @styled
-def _figure(done, quantity: str, key: str, others: list[str], caption: str):
+def figure(table, quantity: str, key: str, swept: list[str], caption: str = ""):
+    """The Figure of ``quantity`` against swept ``key`` of results ``table`` (the done
+    members; the other keys of ``swept`` make the lines)."""
+    done = table[table["status"] == "done"]
+    others = [k for k in swept if k != key]
     values = list(dict.fromkeys(done[key].tolist()))  # manifest order
     numeric = all(_is_number(v) for v in values)
     position = {v: (v if numeric else i) for i, v in enumerate(values)}
@@ -76,15 +82,16 @@ def _figure(done, quantity: str, key: str, others: list[str], caption: str):
         x = [position[v] for v in stats.index]
         err = stats["std"].where(stats["count"] > 1)
         name = ", ".join(f"{k} = {v}" for k, v in zip(others, combination))  # () for one line
-        ax.errorbar(x, stats["mean"], yerr=None if err.isna().all() else err, marker="o", ms=3,
-                    capsize=3, label=name or None)
+        yerr = None if err.isna().all() else err.to_numpy(float)
+        ax.errorbar(x, stats["mean"].to_numpy(float), yerr=yerr, marker="o", ms=3, capsize=3,
+                    label=name or None)
     if not numeric:
         ax.set_xticks(list(position.values()), [str(v) for v in values])
     ax.set_xlabel(key)
     ax.set_ylabel(label(quantity, _unit(quantity)))
     if apart and len(groups) > 1:
         ax.legend()
-    note = f"; mean over the members of every other {', '.join(others)}" if others and not apart else ""
+    note = f"; one line over every value of {', '.join(others)}" if others and not apart else ""
     fig.text(0.5, 0.008, caption + note, ha="center", va="bottom", fontsize=6.5, color="0.3", wrap=True)
     return fig
 
@@ -97,14 +104,13 @@ def plot_sweep(directory, out=None, quantities=None) -> list[Path]:
     out = Path(out) if out is not None else directory / "figures"
     done = table[table["status"] == "done"]
     caption = (f"{directory.name}: {len(done)} of {len(table)} members, "
-               f"mean ± std over replicas; {_excluded(table)}")
+               f"mean ± sample std over replicas; {_excluded(table)}")
     written = []
     for quantity in quantities or QUANTITIES:
         if not done[quantity].map(math.isfinite).any():
             continue
         for key in swept:
-            others = [k for k in swept if k != key]
-            fig = _figure(done, quantity, key, others, caption)
+            fig = figure(table, quantity, key, swept, caption)
             written.append(save(fig, out / file_name(quantity, key)))
     return written
 
