@@ -15,7 +15,7 @@ import slipsim
 from helpers import make_config
 from slipsim.analysis.summary import analyze
 from slipsim.errors import ConfigError
-from slipsim.sweep import plot, results
+from slipsim.sweep import plot
 from slipsim.sweep.results import QUANTITIES, collect, quantity, write_results
 
 SMALL = ("slider.nx=4", "slider.ny=4", "slider.nz=2", "run.steps=300", "output.series_every=10",
@@ -141,6 +141,37 @@ def test_quantity_reads_paths_counts_means_and_indices():
     assert math.isnan(quantity(summary, "items.5.v")) and math.isnan(quantity(None, "items.count"))
     assert quantity({"items": []}, "items.count") == 0.0
     assert math.isnan(quantity({"items": []}, "items.v.mean"))
+
+
+def test_every_quantity_names_a_measurement_analyze_makes(sweep):
+    # a misspelt name would be NaN for every run, silently: check each against the records
+    from dataclasses import fields
+
+    from slipsim.analysis.events import SlipEvent
+    from slipsim.analysis.fronts import Front
+    from slipsim.analysis.friction import KineticFriction, StaticFriction
+    from slipsim.analysis.periodicity import Period
+    from slipsim.analysis.protocols import Hold, VelocityStep
+    from slipsim.analysis.spectra import Peak
+    from slipsim.analysis.steady import SteadyState
+
+    records = {"static_friction": StaticFriction, "steady_state_time": SteadyState,
+               "mu_kinetic": KineticFriction, "cycle_period.com_velocity": Period,
+               "cycle_period.contacts": Period, "frequencies.summed_normal_force.peaks.0": Peak,
+               "frequencies.particle_normal_force.peaks.0": Peak, "slip_events": SlipEvent,
+               "fronts": Front, "holds": Hold, "velocity_steps": VelocityStep}
+    lists = ("slip_events", "fronts", "holds", "velocity_steps")
+    top = set(sweep[2][0])
+    for name in QUANTITIES:
+        prefix = max((p for p in records if name.startswith(p + ".")), key=len, default=None)
+        if prefix is None:
+            assert name in top, name
+            continue
+        rest = name[len(prefix) + 1:].split(".")
+        if rest == ["count"] and prefix in lists:
+            continue
+        assert rest[0] in {f.name for f in fields(records[prefix])}, name
+        assert rest[1:] in ([["mean"], ["count"]] if prefix in lists else [[]]), name
 
 
 def test_written_parquet_and_csv_read_back_equal_to_the_table(sweep):

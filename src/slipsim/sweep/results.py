@@ -10,7 +10,8 @@ Columns: ``id``, ``seed``, ``replica``, one per swept key (named as the key, e.g
 ``damping.q``, with the values' TOML types; a key whose values mix kinds, or are arrays or
 tables, holds their JSON text), ``status``, ``message``, ``exit_code`` (the member's own
 ``status.json`` where it has one, since the manifest may lag behind a killed driver; else
-``sweep.json``'s), then :data:`QUANTITIES`, as floats.
+``sweep.json``'s), then the measured quantities, as floats: :data:`QUANTITIES` below
+lists them, with what each is (for every sweep the same columns, so that tables concatenate).
 
 Each quantity's name is its path in ``summary.json``, and the path is how it is read
 (:func:`quantity`): ``a.b`` is ``summary["a"]["b"]``; where the path meets a list,
@@ -37,40 +38,41 @@ MANIFEST = "sweep.json"
 SUMMARY = "summary.json"
 STATUS = "status.json"
 
-#: The measured columns of the table, in order (see the module doc for how each is read).
+#: The measured columns of the table, in order; each is read by its name (see the module
+#: doc), and docs/analysis.md says what each measurement is.
 QUANTITIES = (
-    "mu_static",                                   # peak piston force / normal load
-    "static_friction.mu_max",
-    "static_friction.peak_time",
-    "static_friction.slip_time",                   # first global slip
-    "global_slip",
-    "steady_state_time.time",
-    "mu_kinetic.mean",
+    "mu_static",                                   # peak of mu = F_piston/N before the first global slip
+    "static_friction.mu_max",                      # the largest mu after loading began, slip or not
+    "static_friction.peak_time",                   # s, when mu_static was reached
+    "static_friction.slip_time",                   # s, the first global slip
+    "global_slip",                                 # 1: the slider slipped as a whole
+    "steady_state_time.time",                      # s (NaN: never steady)
+    "mu_kinetic.mean",                             # over the steady-sliding window
     "mu_kinetic.std",
-    "mu_base",
-    "normal_load",
-    "cycle_period.com_velocity.period",
+    "mu_base",                                     # -<F_base,x>/<F_base,z> over it
+    "normal_load",                                 # N
+    "cycle_period.com_velocity.period",            # s, stick-slip period of v_cm
     "cycle_period.com_velocity.uncertainty",
-    "cycle_period.contacts.period",
+    "cycle_period.contacts.period",                # s, of the number of junctions
     "cycle_period.contacts.uncertainty",
-    "frequencies.summed_normal_force.peaks.0.frequency",    # the dominant frequency
-    "frequencies.particle_normal_force.peaks.0.frequency",
+    "frequencies.summed_normal_force.peaks.0.frequency",    # Hz, the dominant frequency
+    "frequencies.particle_normal_force.peaks.0.frequency",  # Hz, of the per-particle F_n
     "slip_events.count",
-    "slip_events.global_slip.count",
+    "slip_events.global_slip.count",               # events over the whole interface
     "slip_events.area_fraction.mean",
-    "slip_events.mean_slip.mean",
+    "slip_events.mean_slip.mean",                  # m
     "fronts.count",
-    "fronts.whole_slider.count",
-    "fronts.speed.mean",                           # fronts with a fitted speed
-    "fronts.extent.mean",
-    "holds.count",
-    "holds.hold_time.mean",
-    "holds.delta_mu.mean",
+    "fronts.whole_slider.count",                   # fronts that reached the slider's edge
+    "fronts.speed.mean",                           # m/s, of the fronts with a fitted speed
+    "fronts.extent.mean",                          # m
+    "holds.count",                                 # (runs with a piston.schedule)
+    "holds.hold_time.mean",                        # s
+    "holds.delta_mu.mean",                         # peak on reloading - steady mu
     "velocity_steps.count",
     "velocity_steps.direct_effect.mean",
-    "velocity_steps.a.mean",
+    "velocity_steps.a.mean",                       # rate-and-state fit
     "velocity_steps.b.mean",
-    "velocity_steps.dc.mean",
+    "velocity_steps.dc.mean",                      # m
 )
 
 
