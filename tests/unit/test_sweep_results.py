@@ -276,3 +276,22 @@ def test_cli_errors_are_one_line_config_errors(tmp_path, argv, message):
     with pytest.raises(ConfigError, match=message) as err:
         plot.run(args)
     assert err.value.exit_code == 2 and "\n" not in str(err.value)
+
+
+def test_more_combinations_than_max_lines_make_one_line_and_unfinished_members_are_counted(sweep, tmp_path):
+    _, members, summaries = sweep
+    rows = []
+    for i, (a, b) in enumerate(itertools.product([1, 2], range(plot.MAX_LINES + 1))):
+        m = {**members[0], "id": f"m{i:02d}", "point": {"a": a, "b": b}, "status": "done"}
+        summary = {**summaries[0], "mu_static": float(10 * a + b)}
+        write_member(tmp_path, m, summary, {"status": "done", "message": None, "exit_code": None})
+        rows.append(m)
+    rows.append({**members[0], "id": "pending", "point": {"a": 1, "b": 0}, "status": "pending"})
+    write_manifest(tmp_path, rows, ["a", "b"])
+    table = collect(tmp_path)
+    fig = plot.figure(table, "mu_static", "a", ["a", "b"], "caption")
+    (line,) = fig.axes[0].containers
+    x, y = line.lines[0].get_data()
+    np.testing.assert_allclose(np.asarray(y, float), [10 + 3, 20 + 3])  # mean over b = 0..6
+    assert "one line over every value of b" in fig.texts[0].get_text()
+    assert plot._excluded(table) == "1 not finished (left out)"
