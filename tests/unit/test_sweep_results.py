@@ -295,3 +295,13 @@ def test_more_combinations_than_max_lines_make_one_line_and_unfinished_members_a
     np.testing.assert_allclose(np.asarray(y, float), [10 + 3, 20 + 3])  # mean over b = 0..6
     assert "one line over every value of b" in fig.texts[0].get_text()
     assert plot._excluded(table) == "1 not finished (left out)"
+
+
+def test_a_swept_seed_is_the_seed_column_not_a_second_one(sweep, tmp_path):
+    _, members, summaries = sweep
+    m = {**members[0], "point": {"seed": members[0]["seed"]}}
+    write_member(tmp_path, m, summaries[0], {"status": "done", "message": None, "exit_code": None})
+    write_manifest(tmp_path, [m], ["seed"])
+    table = write_results(tmp_path)
+    assert list(table.columns[:4]) == ["id", "seed", "replica", "status"]
+    assert table["seed"].tolist() == [members[0]["seed"]]

@@ -21,7 +21,7 @@ import re
 from pathlib import Path
 
 from slipsim.errors import ConfigError
-from slipsim.sweep.results import QUANTITIES, collect, manifest
+from slipsim.sweep.results import QUANTITIES, collect, manifest, swept_keys
 from slipsim.viz.style import label, new_figure, save, styled
 
 __all__ = ["MAX_LINES", "add_arguments", "figure", "file_name", "plot_sweep", "run"]
@@ -100,7 +100,7 @@ def plot_sweep(directory, out=None, quantities=None) -> list[Path]:
     """Draw the figures of sweep ``directory`` (see the module doc); returns their paths."""
     directory = Path(directory)
     table = collect(directory)
-    swept = list(manifest(directory).get("swept", []))
+    swept = swept_keys(manifest(directory))
     out = Path(out) if out is not None else directory / "figures"
     done = table[table["status"] == "done"]
     caption = (f"{directory.name}: {len(done)} of {len(table)} members, "

@@ -32,11 +32,13 @@ from pathlib import Path
 from slipsim.errors import ConfigError
 from slipsim.io.files import replacing
 
-__all__ = ["QUANTITIES", "MANIFEST", "collect", "manifest", "quantity", "write_results"]
+__all__ = ["QUANTITIES", "MANIFEST", "collect", "manifest", "quantity", "swept_keys", "write_results"]
 
 MANIFEST = "sweep.json"
 SUMMARY = "summary.json"
 STATUS = "status.json"
+#: The columns before and after the swept keys.
+_FIXED = ("id", "seed", "replica", "status", "message", "exit_code")
 
 #: The measured columns of the table, in order; each is read by its name (see the module
 #: doc), and docs/analysis.md says what each measurement is.
@@ -106,7 +108,14 @@ def _read(node, parts: list[str]) -> float:
 
 
 def quantity(summary: dict | None, name: str) -> float:
-    """The quantity ``name`` (a dotted path, see the module doc) of an ``analyze`` result."""
+    """The quantity ``name`` (a dotted path, see the module doc) of an ``analyze`` result.
+
+    >>> s = {"fronts": [{"speed": 2.0, "whole_slider": True}, {"speed": None, "whole_slider": False}]}
+    >>> [quantity(s, name) for name in ("fronts.count", "fronts.speed.mean", "fronts.whole_slider.count")]
+    [2.0, 2.0, 1.0]
+    >>> quantity(s, "fronts.0.speed"), quantity(s, "mu_static")
+    (2.0, nan)
+    """
     return _read(summary, name.split("."))
 
 
@@ -142,6 +151,12 @@ def _json_file(path: Path, what: str) -> dict | None:
     return None
 
 
+def swept_keys(data: dict) -> list[str]:
+    """The swept keys of manifest ``data`` that get a column of their own (a swept
+    top-level ``seed`` is the member's seed: its column is there already)."""
+    return [key for key in data.get("swept", []) if key not in _FIXED]
+
+
 def _swept_column(values: list):
     """The values of one swept key as they are, or as JSON text where they are not all
     of one scalar kind (parquet needs one type per column)."""
@@ -158,7 +173,7 @@ def collect(directory):
 
     directory = Path(directory)
     data = manifest(directory)
-    swept = list(data.get("swept", []))
+    swept = swept_keys(data)
     rows = []
     for member in data["members"]:
         mdir = directory / "members" / str(member.get("id"))
@@ -172,7 +187,7 @@ def collect(directory):
             summary = _json_file(mdir / SUMMARY, "its quantities are NaN")
         row.update({name: quantity(summary, name) for name in QUANTITIES})
         rows.append(row)
-    columns = ["id", "seed", "replica", *swept, "status", "message", "exit_code", *QUANTITIES]
+    columns = [*_FIXED[:3], *swept, *_FIXED[3:], *QUANTITIES]
     frame = pd.DataFrame(rows, columns=columns)
     for key in swept:
         frame[key] = _swept_column(frame[key].tolist())
