@@ -305,3 +305,20 @@ def test_a_swept_seed_is_the_seed_column_not_a_second_one(sweep, tmp_path):
     table = write_results(tmp_path)
     assert list(table.columns[:4]) == ["id", "seed", "replica", "status"]
     assert table["seed"].tolist() == [members[0]["seed"]]
+
+
+@pytest.mark.parametrize("content, reason", [(None, "missing"), ("[1, 2]", "not a JSON object"),
+                                             ("\x00\x01 not json", "unreadable")])
+def test_a_done_member_without_a_readable_summary_warns_once_and_gets_nan(sweep, tmp_path, capsys,
+                                                                          content, reason):
+    _, members, summaries = sweep
+    good = {**members[0], "point": {"damping.q": 0.05}}
+    bad = {**members[1], "point": {"damping.q": 0.1}}
+    write_member(tmp_path, good, summaries[0], {"status": "done", "message": None, "exit_code": None})
+    write_member(tmp_path, bad, content, {"status": "done", "message": None, "exit_code": None})
+    write_manifest(tmp_path, [good, bad], ["damping.q"])
+    table = collect(tmp_path)
+    assert table["status"].tolist() == ["done", "done"]
+    assert table.loc[0, "mu_static"] == summaries[0]["mu_static"] and math.isnan(table.loc[1, "mu_static"])
+    (line,) = capsys.readouterr().err.splitlines()
+    assert line.startswith("warning: ") and bad["id"] in line and reason in line
