@@ -183,18 +183,38 @@ def test_written_parquet_and_csv_read_back_equal_to_the_table(sweep):
     assert not list(directory.glob(".results*"))  # no temporary file left behind
 
 
-def test_a_status_json_newer_than_the_manifest_wins_and_mixed_values_become_json_text(sweep, tmp_path):
+def test_a_status_written_after_the_manifest_or_with_the_done_mark_wins_over_it(sweep, tmp_path):
+    import os
+
     directory, members, summaries = sweep
-    # the driver was killed after member 0 finished: the manifest still says running
-    m0 = {**members[0], "status": "running", "point": {**members[0]["point"], "base.kind": "flat"}}
-    m1 = {**members[1], "point": {**members[1]["point"], "base.kind": 3}}
-    write_member(tmp_path, m0, summaries[0], {"status": "done", "message": None, "exit_code": None})
-    write_member(tmp_path, m1, summaries[1], {"status": "done", "message": None, "exit_code": None})
-    write_manifest(tmp_path, [m0, m1], [*SWEPT, "base.kind"])
+    done = {"status": "done", "message": None, "exit_code": None}
+    failed = {"status": "failed", "message": "blew up", "exit_code": 3}
+    # the driver was killed after member 0 finished (done mark) and member 1 failed; member
+    # 2 is running again after a failed attempt (its status.json is the old one)
+    m = [{**members[i], "status": "running"} for i in range(3)]
+    write_member(tmp_path, m[0], summaries[0], done)
+    write_member(tmp_path, m[1], None, failed)
+    write_member(tmp_path, m[2], None, failed)
+    write_manifest(tmp_path, m, SWEPT)
+    then = (tmp_path / "sweep.json").stat().st_mtime_ns
+    os.utime(tmp_path / "members" / m[1]["id"] / "status.json", ns=(then + 10**9, then + 10**9))
+    os.utime(tmp_path / "members" / m[2]["id"] / "status.json", ns=(then - 10**9, then - 10**9))
+    table = collect(tmp_path)
+    assert table["status"].tolist() == ["done", "failed", "running"]
+    assert table["exit_code"].tolist() == [pd.NA, 3, pd.NA]
+    assert table.loc[0, "mu_static"] == summaries[0]["mu_static"]
+
+
+def test_swept_values_of_mixed_kinds_become_their_json_text(sweep, tmp_path):
+    directory, members, summaries = sweep
+    m0 = {**members[0], "point": {"base.kind": "flat"}}
+    m1 = {**members[1], "point": {"base.kind": 3}}
+    for m, summary in ((m0, summaries[0]), (m1, summaries[1])):
+        write_member(tmp_path, m, summary, {"status": "done", "message": None, "exit_code": None})
+    write_manifest(tmp_path, [m0, m1], ["base.kind"])
     table = write_results(tmp_path)
-    assert table["status"].tolist() == ["done", "done"]
-    assert table["mu_static"].tolist() == [summaries[0]["mu_static"], summaries[1]["mu_static"]]
     assert table["base.kind"].tolist() == ['"flat"', "3"]
+    pd.testing.assert_frame_equal(pd.read_parquet(tmp_path / "results.parquet"), table)
 
 
 def test_a_directory_without_a_manifest_is_a_one_line_config_error(tmp_path):

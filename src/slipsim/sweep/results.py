@@ -8,9 +8,9 @@
 
 Columns: ``id``, ``seed``, ``replica``, one per swept key (named as the key, e.g.
 ``damping.q``, with the values' TOML types; a key whose values mix kinds, or are arrays or
-tables, holds their JSON text), ``status``, ``message``, ``exit_code`` (the member's own
-``status.json`` where it has one, since the manifest may lag behind a killed driver; else
-``sweep.json``'s), then the measured quantities, as floats: :data:`QUANTITIES` below
+tables, holds their JSON text), ``status``, ``message``, ``exit_code`` (``sweep.json``'s,
+or the member's own ``status.json`` where that is newer or the member has its ``done``
+mark: the manifest lags behind a driver killed after the member ended), then the measured quantities, as floats: :data:`QUANTITIES` below
 lists them, with what each is (for every sweep the same columns, so that tables concatenate).
 
 Each quantity's name is its path in ``summary.json``, and the path is how it is read
@@ -37,6 +37,7 @@ __all__ = ["QUANTITIES", "MANIFEST", "collect", "manifest", "quantity", "swept_k
 MANIFEST = "sweep.json"
 SUMMARY = "summary.json"
 STATUS = "status.json"
+DONE = "done"
 #: The columns before and after the swept keys.
 _FIXED = ("id", "seed", "replica", "status", "message", "exit_code")
 
@@ -167,6 +168,23 @@ def _swept_column(values: list):
     return [None if v is None else json.dumps(v, sort_keys=True) for v in values]
 
 
+def _int(value) -> int | None:
+    return value if isinstance(value, int) and not isinstance(value, bool) else None
+
+
+def _status(mdir: Path, member: dict, manifest_path: Path) -> dict:
+    """The member's status, message and exit code: its ``status.json`` where that was
+    written after the manifest (a driver killed before rewriting ``sweep.json``), or where
+    the ``done`` mark says it finished; else the manifest's (a ``status.json`` older than
+    the manifest may be that of an earlier attempt)."""
+    path = mdir / STATUS
+    try:
+        newer = (mdir / DONE).exists() or path.stat().st_mtime_ns > manifest_path.stat().st_mtime_ns
+    except FileNotFoundError:
+        return member
+    return (_json_file(path, None) or member) if newer else member
+
+
 def collect(directory):
     """The results table of sweep ``directory`` (see the module doc)."""
     import pandas as pd
@@ -177,11 +195,12 @@ def collect(directory):
     rows = []
     for member in data["members"]:
         mdir = directory / "members" / str(member.get("id"))
-        status = _json_file(mdir / STATUS, None) or member
-        row = {"id": member.get("id"), "seed": member.get("seed"), "replica": member.get("replica")}
+        status = _status(mdir, member, directory / MANIFEST)
+        row = {"id": member.get("id"), "seed": _int(member.get("seed")), "replica": _int(member.get("replica"))}
         point = member.get("point") or {}
         row.update({key: point.get(key) for key in swept})
-        row.update({k: status.get(k) for k in ("status", "message", "exit_code")})
+        row.update(status=status.get("status"), message=status.get("message"),
+                   exit_code=_int(status.get("exit_code")))
         summary = None
         if row["status"] == "done":
             summary = _json_file(mdir / SUMMARY, "its quantities are NaN")
