@@ -287,8 +287,17 @@ def test_cli_plots_the_quantities_named(sweep, tmp_path, capsys):
     assert sorted(printed) == sorted(str(tmp_path / plot.file_name("fronts.count", k)) for k in SWEPT)
 
 
+def test_quantity_patterns_select_in_table_order():
+    assert plot.quantities_of(["mu_kinetic.mean", "fronts.*"]) == [
+        "mu_kinetic.mean", "fronts.count", "fronts.whole_slider.count", "fronts.speed.mean",
+        "fronts.extent.mean"]
+    assert plot.quantities_of(None) is None
+
+
 @pytest.mark.parametrize("argv, message", [
-    (("--quantity", "mu_statik"), r"--quantity: must be one of mu_static, .* \(got 'mu_statik'\)"),
+    (("--quantity", "mu_statik"),
+     r"--quantity: must be one of the 32 quantities mu_static, .*fronts\.\*.* \(got 'mu_statik'; did you mean mu_static\?\)"),
+    (("--quantity", "fronts.count", "--quantity", "nothing.*"), r"\(got 'nothing\.\*'\)"),
     ((), "not a sweep directory .*no sweep.json"),
 ])
 def test_cli_errors_are_one_line_config_errors(tmp_path, argv, message):

@@ -11,20 +11,22 @@
 - ``figure(table, quantity, key, swept)`` — one of them, as a Figure, from a
   :func:`~slipsim.sweep.results.collect` table;
 - ``add_arguments(p)`` / ``run(args)`` — ``slipsim sweep plot DIR [--out FIGDIR]
-  [--quantity NAME ...]``.
+  [--quantity NAME ...]`` (a NAME may be a pattern: ``'fronts.*'``).
 """
 from __future__ import annotations
 
 import argparse
 import math
 import re
+from difflib import get_close_matches
+from fnmatch import fnmatchcase
 from pathlib import Path
 
 from slipsim.errors import ConfigError
 from slipsim.sweep.results import QUANTITIES, collect, manifest, swept_keys
 from slipsim.viz.style import label, new_figure, save, styled
 
-__all__ = ["MAX_LINES", "add_arguments", "figure", "file_name", "plot_sweep", "run"]
+__all__ = ["MAX_LINES", "add_arguments", "figure", "file_name", "plot_sweep", "quantities_of", "run"]
 
 #: Most lines (combinations of the other swept keys) one figure draws apart.
 MAX_LINES = 6
@@ -119,18 +121,38 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("directory", metavar="DIR", help="sweep directory (slipsim sweep --out DIR)")
     p.add_argument("--out", metavar="FIGDIR", help="output directory (default DIR/figures)")
     p.add_argument("--quantity", action="append", metavar="NAME",
-                   help="quantity to draw, repeatable (default: every one with a value; "
-                        "the names are the columns of DIR/results.csv)")
+                   help="quantity to draw, or a pattern such as 'fronts.*', repeatable (default: "
+                        "every one with a value; the names are the columns of DIR/results.csv)")
+
+
+def _allowed() -> str:
+    """The quantities in short (all of them would not fit one line): a group of several
+    names as ``fronts.*``."""
+    groups: dict[str, list[str]] = {}
+    for q in QUANTITIES:
+        groups.setdefault(q.split(".")[0], []).append(q)
+    names = [g[0] if len(g) == 1 else f"{head}.*" for head, g in groups.items()]
+    return f"the {len(QUANTITIES)} quantities {', '.join(names)} (docs/sweeps.md lists them all)"
+
+
+def quantities_of(patterns) -> list[str] | None:
+    """The quantities that ``--quantity`` names or patterns (``fronts.*``) select, in table
+    order (None: no --quantity, all); ConfigError for one that selects none."""
+    if not patterns:
+        return None
+    for pattern in patterns:
+        if not any(fnmatchcase(q, pattern) for q in QUANTITIES):
+            hint = "".join(f"; did you mean {m}?" for m in get_close_matches(pattern, QUANTITIES, 1))
+            raise ConfigError(f"--quantity: must be one of {_allowed()} (got {pattern[:60]!r}{hint})")
+    return [q for q in QUANTITIES if any(fnmatchcase(q, p) for p in patterns)]
 
 
 def run(args: argparse.Namespace) -> int:
     import sys
 
-    unknown = [q for q in args.quantity or () if q not in QUANTITIES]
-    if unknown:
-        raise ConfigError(f"--quantity: must be one of {', '.join(QUANTITIES)} (got {unknown[0]!r})")
+    quantities = quantities_of(args.quantity)
     manifest(args.directory)  # a directory that is no sweep: the one-line error, before drawing
-    written = plot_sweep(args.directory, args.out, args.quantity)
+    written = plot_sweep(args.directory, args.out, quantities)
     if not written:
         print("note: no figure: no finished member has a value of the quantities asked for",
               file=sys.stderr)
