@@ -322,7 +322,7 @@ def test_more_combinations_than_max_lines_make_one_line_and_unfinished_members_a
     (line,) = fig.axes[0].containers
     x, y = line.lines[0].get_data()
     np.testing.assert_allclose(np.asarray(y, float), [10 + 3, 20 + 3])  # mean over b = 0..6
-    assert "one line over every value of b" in fig.texts[0].get_text()
+    assert "one line: mean ± std over the replicas and every value of b" in fig.texts[0].get_text()
     assert plot._excluded(table) == "1 not finished (left out)"
 
 

@@ -1,7 +1,8 @@
 """The figures of a sweep: each swept key against each quantity of its results table.
 
 - ``plot_sweep(directory, out=None, quantities=None)`` — one figure per swept key × quantity
-  (of :data:`~slipsim.sweep.results.QUANTITIES`, or those named) that has at least one
+  (of :data:`~slipsim.sweep.results.QUANTITIES`, or those that ``quantities``' names or
+  patterns select, see :func:`quantities_of`) that has at least one
   finite value, written to ``out`` (default ``directory/figures``) as
   ``<quantity>_vs_<key>.png``; returns the files written.  x: the key's values (as
   categories where they are not all numbers); y: the mean over the replicas, with their
@@ -18,6 +19,7 @@ from __future__ import annotations
 import argparse
 import math
 import re
+import sys
 from difflib import get_close_matches
 from fnmatch import fnmatchcase
 from pathlib import Path
@@ -93,7 +95,8 @@ def figure(table, quantity: str, key: str, swept: list[str], caption: str = ""):
     ax.set_ylabel(label(quantity, _unit(quantity)))
     if apart and len(groups) > 1:
         ax.legend()
-    note = f"; one line over every value of {', '.join(others)}" if others and not apart else ""
+    note = (f"; one line: mean ± std over the replicas and every value of {', '.join(others)}"
+            if others and not apart else "")
     fig.text(0.5, 0.008, caption + note, ha="center", va="bottom", fontsize=6.5, color="0.3", wrap=True)
     return fig
 
@@ -101,6 +104,7 @@ def figure(table, quantity: str, key: str, swept: list[str], caption: str = ""):
 def plot_sweep(directory, out=None, quantities=None) -> list[Path]:
     """Draw the figures of sweep ``directory`` (see the module doc); returns their paths."""
     directory = Path(directory)
+    chosen = quantities_of(quantities) or QUANTITIES  # before any reading: a bad name is the error
     table = collect(directory)
     swept = swept_keys(manifest(directory))
     out = Path(out) if out is not None else directory / "figures"
@@ -108,7 +112,7 @@ def plot_sweep(directory, out=None, quantities=None) -> list[Path]:
     caption = (f"{directory.name}: {len(done)} of {len(table)} members, "
                f"mean ± sample std over replicas; {_excluded(table)}")
     written = []
-    for quantity in quantities or QUANTITIES:
+    for quantity in chosen:
         if not done[quantity].map(math.isfinite).any():
             continue
         for key in swept:
@@ -148,11 +152,7 @@ def quantities_of(patterns) -> list[str] | None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import sys
-
-    quantities = quantities_of(args.quantity)
-    manifest(args.directory)  # a directory that is no sweep: the one-line error, before drawing
-    written = plot_sweep(args.directory, args.out, quantities)
+    written = plot_sweep(args.directory, args.out, args.quantity)
     if not written:
         print("note: no figure: no finished member has a value of the quantities asked for",
               file=sys.stderr)
