@@ -178,7 +178,7 @@ def test_written_parquet_and_csv_read_back_equal_to_the_table(sweep):
     directory, _, _ = sweep
     table = write_results(directory)
     pd.testing.assert_frame_equal(pd.read_parquet(directory / "results.parquet"), table, check_exact=True)
-    csv = pd.read_csv(directory / "results.csv", dtype={"id": str}, float_precision="round_trip")
+    csv = pd.read_csv(directory / "results.csv", dtype={"id": str})
     pd.testing.assert_frame_equal(csv, table, check_dtype=False, check_exact=True)
     assert not list(directory.glob(".results*"))  # no temporary file left behind
 
