@@ -9,10 +9,10 @@ import argparse
 from slipsim.errors import ConfigError
 
 
-def add_config_arguments(p: argparse.ArgumentParser) -> None:
-    """CONFIG positional and repeatable ``--set section.key=value``."""
+def add_config_arguments(p: argparse.ArgumentParser, optional: bool = False) -> None:
+    """CONFIG positional (``optional``: may be left out) and repeatable ``--set section.key=value``."""
     p.add_argument(
-        "config", metavar="CONFIG",
+        "config", metavar="CONFIG", nargs="?" if optional else None,
         help="TOML configuration file, or a preset name (thesis, onset)",
     )
     p.add_argument(

@@ -5,8 +5,8 @@ in ``COMMANDS``; adding one is adding a row.  Errors derived from
 :class:`~slipsim.errors.SlipsimError` become one ``slipsim: error: ...`` line on
 stderr and the error's exit code; ``--debug`` shows the traceback as well (same exit
 code).  An output that cannot be written is one line too: exit 3 for a full disk, else 2.
-SIGTERM stops a command like Ctrl-C, so temporary files are removed and a run records its
-last frame.
+SIGTERM stops a command like Ctrl-C (exit 130), so temporary files are removed; ``slipsim
+run`` writes a checkpoint then and exits 75 (:class:`~slipsim.errors.Checkpointed`).
 """
 from __future__ import annotations
 
@@ -17,11 +17,12 @@ import os
 import signal
 import sys
 import traceback
+from pathlib import Path
 from typing import Callable, NamedTuple, Sequence
 
 from slipsim._version import __version__
 from slipsim.arguments import add_config_arguments, config_from_args
-from slipsim.errors import NO_SPACE, SlipsimError
+from slipsim.errors import NO_SPACE, ConfigError, SlipsimError
 
 
 class Command(NamedTuple):
@@ -69,29 +70,48 @@ def _cmd_info(args: argparse.Namespace) -> int:
 
 
 def _add_run_arguments(p: argparse.ArgumentParser) -> None:
-    add_config_arguments(p)
-    p.add_argument("--out", required=True, metavar="DIR",
-                   help="output directory (run.h5, config.toml)")
+    add_config_arguments(p, optional=True)
+    p.add_argument("--out", metavar="DIR", help="output directory (run.h5, config.toml)")
     p.add_argument("--force", action="store_true",
-                   help="overwrite the run in an existing DIR")
+                   help="overwrite the run in an existing DIR (its checkpoints too)")
+    p.add_argument("--resume", metavar="DIR",
+                   help="continue the run in DIR from its newest valid checkpoint "
+                   "(no CONFIG, --set, --out or --force)")
     p.add_argument("--quiet", action="store_true", help="no progress display")
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from slipsim.io.progress import Progress
     from slipsim.model.derived import calibration_warnings, derive
-    from slipsim.runner import check_directory, run
+    from slipsim.model.parameters import load_config
+    from slipsim.runner import check_directory, has_checkpoint, resume, run
 
-    cfg = config_from_args(args)
-    check_directory(args.out, args.force)
-    d = derive(cfg)
-    for line in calibration_warnings(cfg, d):
-        print(f"warning: {line}", file=sys.stderr)
-    print(f"slipsim {__version__}: {d.nx}x{d.ny}x{d.nz} slider ({d.n_slider} particles), "
-          f"{d.n_base} base particles, {d.steps} steps of {d.dt:.4g} s, seed {cfg.seed}",
-          file=sys.stderr)
-    summary = run(cfg, args.out, force=args.force,
-                  progress=None if args.quiet else Progress())
+    if args.resume is not None:
+        given = [name for name, on in (("CONFIG", args.config), ("--set", args.overrides),
+                                       ("--out", args.out), ("--force", args.force)) if on]
+        if given:
+            raise ConfigError(f"--resume: takes no {', '.join(given)} (the run goes on with "
+                              "its own DIR/config.toml)")
+        config_file = Path(args.resume) / "config.toml"
+        # the header only for a run that goes on (else resume's error is the one line)
+        cfg = load_config(config_file) if has_checkpoint(args.resume) else None
+    else:
+        if args.config is None or args.out is None:
+            raise ConfigError("run: CONFIG and --out DIR are required (or --resume DIR)")
+        cfg = config_from_args(args)
+        check_directory(args.out, args.force)
+    if cfg is not None:
+        d = derive(cfg)
+        for line in calibration_warnings(cfg, d):
+            print(f"warning: {line}", file=sys.stderr)
+        print(f"slipsim {__version__}: {d.nx}x{d.ny}x{d.nz} slider ({d.n_slider} particles), "
+              f"{d.n_base} base particles, {d.steps} steps of {d.dt:.4g} s, seed {cfg.seed}",
+              file=sys.stderr)
+    progress = None if args.quiet else Progress()
+    if args.resume is not None:
+        summary = resume(args.resume, progress=progress)
+    else:
+        summary = run(cfg, args.out, force=args.force, progress=progress)
     print(f"done: {summary.steps} steps ({summary.sim_time:.6g} s simulated) in "
           f"{summary.wall_seconds:.1f} s on {summary.threads} thread(s), "
           f"{summary.particle_steps_per_s / 1e6:.2f} M particle-steps/s; "

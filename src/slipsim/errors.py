@@ -33,3 +33,9 @@ class DiskFull(SlipsimError, OSError):
     committed before stays readable."""
 
     exit_code = 3
+
+
+class Checkpointed(SlipsimError):
+    """A run stopped by SIGTERM or Ctrl-C after writing a checkpoint it can resume from."""
+
+    exit_code = 75

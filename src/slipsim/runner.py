@@ -4,27 +4,31 @@ Creates DIR (refusing to overwrite an existing run unless ``force``), writes
 ``DIR/run.h5`` (H5MD) and ``DIR/config.toml``, runs with progress, and closes
 every writer whatever happens, so that the data so far stays readable.
 
-``force`` replaces only slipsim's own outputs, and only once the new run has recorded its
-first frame: the old ones are set aside under hidden names and put back when the new run
-fails before that.
+``force`` replaces only slipsim's own outputs (checkpoints included, so that a new run never
+resumes an old one's), and only once the new run has recorded its first frame: the old ones
+are set aside under hidden names and put back when the new run fails before that.
+
+Checkpoints (:mod:`slipsim.io.checkpoint`) go to ``DIR/checkpoints`` as configured, and on
+SIGTERM or Ctrl-C, which then raise :class:`~slipsim.errors.Checkpointed`: no extra frame is
+recorded, so that :func:`resume` continues the file exactly as an uninterrupted run writes
+it.  A run that finishes removes its checkpoints.
 """
 from __future__ import annotations
 
 import json
 import os
+import shutil
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 from ._version import __version__
-from .errors import ConfigError, DiskFull, SlipsimError
+from .errors import Checkpointed, ConfigError, DiskFull
+from .io.checkpoint import CHECKPOINTS, Checkpointer, checkpoint_files, newest_valid, restore
 
-#: What ``--force`` removes from an existing run directory (slipsim's own outputs only).
+#: What ``--force`` removes from an existing run directory (slipsim's own outputs only):
+#: these files, and the checkpoints directory.
 RUN_OUTPUTS = ("run.h5", "config.toml")
-
-
-class Interrupted(SlipsimError):
-    exit_code = 130
 
 
 @dataclass(frozen=True)
@@ -72,6 +76,10 @@ def check_directory(out: Path, force: bool) -> None:
         if name == RUN_OUTPUTS[0] and not _is_slipsim_run(target):
             raise ConfigError(f"--force: {target} is not an HDF5 run file written by slipsim; "
                               "--force replaces only those (move it away yourself)")
+    target = out / CHECKPOINTS
+    if force and (target.is_symlink() or (target.exists() and not target.is_dir())):
+        raise ConfigError(f"--force: {target} is not slipsim's checkpoints directory; "
+                          "--force replaces only that (move it away yourself)")
 
 
 class _SetAside:
@@ -81,22 +89,30 @@ class _SetAside:
     def __init__(self, out: Path):
         self.out = out
         self.moved: list[tuple[Path, Path]] = []
-        for name in RUN_OUTPUTS:
+        for name in (*RUN_OUTPUTS, CHECKPOINTS):
             target = out / name
-            if target.is_file():
+            if target.is_file() or (name == CHECKPOINTS and target.is_dir()):
                 aside = out / f".{name}.replaced-{os.getpid()}"
                 os.replace(target, aside)
                 self.moved.append((target, aside))
 
     def drop(self) -> None:
         for _, aside in self.moved:
-            aside.unlink(missing_ok=True)
+            _remove(aside)
         self.moved = []
 
     def restore(self) -> None:
         for target, aside in self.moved:
-            os.replace(aside, target)  # replaces what the failed run wrote
+            _remove(target)            # what the failed run wrote
+            os.replace(aside, target)
         self.moved = []
+
+
+def _remove(path: Path) -> None:
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path)
+    else:
+        path.unlink(missing_ok=True)
 
 
 class _FirstFrame:
@@ -119,8 +135,9 @@ class _FirstFrame:
         pass
 
 
-def h5md_writer(sim, out, **schedule):
-    """The H5MD writer of ``sim`` into directory ``out``; ``schedule`` overrides
+def h5md_writer(sim, out, resume=None, **schedule):
+    """The H5MD writer of ``sim`` into directory ``out`` (continuing its run.h5 from the
+    writer state ``resume`` of a checkpoint); ``schedule`` overrides
     ``series_every``/``field_every``/``snapshot_every``/``slip`` of the configuration."""
     from .io.h5md import H5MDWriter
     from .io.reporters import SlipTrigger
@@ -135,7 +152,7 @@ def h5md_writer(sim, out, **schedule):
         out, config_toml=config_to_toml(cfg), config_json=json.dumps(config_to_dict(cfg)),
         derived=sim.derived.as_dict(), seed=cfg.seed, version=__version__,
         shape=sim.system.shape, base_positions=sim.system.base.position,
-        law=cfg.contact.law, **every)
+        law=cfg.contact.law, resume=resume, **every)
 
 
 def run(config, out, *, force: bool = False, progress=None, reporters=()) -> RunSummary:
@@ -161,20 +178,8 @@ def run(config, out, *, force: bool = False, progress=None, reporters=()) -> Run
             raise
         except OSError as exc:
             raise ConfigError(f"--out: cannot write in {out}: {exc.strerror or exc}") from None
-        all_reporters = [writer, _FirstFrame(writer, aside), *reporters]
-        start_step = sim.step
-        t0 = time.perf_counter()
-        try:
-            sim.run(reporters=all_reporters, progress=progress)
-        except KeyboardInterrupt:
-            last = sim.observe_last(all_reporters)
-            raise Interrupted(f"interrupted at step {sim.step}; data up to step {last} saved "
-                              f"in {out / 'run.h5'}") from None
-        finally:
-            for r in all_reporters:
-                r.close()
-            if progress is not None and hasattr(progress, "close"):
-                progress.close()
+        summary = _simulate(sim, out, writer, [writer, _FirstFrame(writer, aside)],
+                            reporters, progress)
     except BaseException:
         if writer is not None and writer.committed:
             aside.drop()  # the new run has frames (stopped, blown up, interrupted)
@@ -182,6 +187,76 @@ def run(config, out, *, force: bool = False, progress=None, reporters=()) -> Run
             aside.restore()
         raise
     aside.drop()
+    return summary
+
+
+def has_checkpoint(out) -> bool:
+    """Whether ``out`` holds at least one checkpoint file (not validated)."""
+    return bool(checkpoint_files(Path(out) / CHECKPOINTS))
+
+
+def resume(out, *, progress=None, reporters=()) -> RunSummary:
+    """Continue the run in directory ``out`` from its newest valid checkpoint, appending to
+    ``out/run.h5`` (its frames after the checkpoint's step dropped first); ConfigError when
+    there is none (a run that finished keeps none)."""
+    from .engine.simulation import Simulation
+    from .io.h5md import CONFIG_FILE
+    from .model.parameters import load_config
+
+    out = Path(out)
+    if not (out / CONFIG_FILE).is_file():
+        raise ConfigError(f"--resume: {out} holds no run to resume (no {CONFIG_FILE})")
+    sim = Simulation(load_config(out / CONFIG_FILE))
+    found = newest_valid(out / CHECKPOINTS)
+    if found is None:
+        raise ConfigError(f"--resume: {out} has no checkpoint"
+                          + (f"; its run has finished (step {sim.derived.steps}), nothing to "
+                             "resume" if _finished(out, sim.derived.steps) else ""))
+    path, meta, arrays = found
+    for newer in checkpoint_files(out / CHECKPOINTS):
+        if newer.name > path.name:   # damaged: set aside, never tried again
+            os.replace(newer, newer.with_name(f".{newer.name}.damaged"))
+    written = restore(sim, meta, arrays)
+    writer = h5md_writer(sim, out, resume=written)
+    return _simulate(sim, out, writer, [writer], reporters, progress)
+
+
+def _finished(out: Path, steps: int) -> bool:
+    """Whether the run file in ``out`` holds the final frame of ``steps`` (every schedule
+    records it)."""
+    from .io.reader import open_run
+
+    try:
+        return int(open_run(out).series.step.values[-1]) == steps
+    except Exception:  # noqa: BLE001 - no readable file: not finished
+        return False
+
+
+def _simulate(sim, out: Path, writer, own, reporters, progress) -> RunSummary:
+    """Run ``sim`` to its end with the reporters ``own`` (the writer first) and the caller's,
+    writing checkpoints; closes them all whatever happens."""
+    o = sim.config.output
+    checkpoints = Checkpointer(sim, writer, out / CHECKPOINTS, o.checkpoint_every,
+                               o.checkpoint_interval)
+    all_reporters = [*own, checkpoints, *reporters]
+    start_step = sim.step
+    t0 = time.perf_counter()
+    try:
+        sim.run(reporters=all_reporters, progress=progress)
+    except KeyboardInterrupt:
+        writer.flush()
+        if not writer.committed:
+            raise                     # no frame recorded yet: nothing to resume
+        # between chunks: the state is whole; no extra frame (a resumed run would lack it)
+        checkpoints.save()
+        raise Checkpointed(f"stopped at step {sim.step}; checkpoint written; resume with "
+                           f"`slipsim run --resume {out}`") from None
+    finally:
+        for r in all_reporters:
+            r.close()
+        if progress is not None and hasattr(progress, "close"):
+            progress.close()
+    checkpoints.discard()
     wall = time.perf_counter() - t0
     steps = sim.step - start_step
     return RunSummary(out, sim.derived.steps, sim.derived.steps * sim.derived.dt, wall,

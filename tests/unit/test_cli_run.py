@@ -123,15 +123,16 @@ def test_kill_9_during_a_run_leaves_a_readable_file(tmp_path):
     assert run.series.energy_kinetic.shape[0] == len(steps)
 
 
-def test_ctrl_c_stops_cleanly_with_the_last_state_saved(tmp_path):
+def test_ctrl_c_writes_a_checkpoint_exits_75_and_adds_no_frame_off_schedule(tmp_path):
     out = tmp_path / "interrupted"
     p = slipsim_process("run", "thesis", "--out", str(out), *LONG)
     wait_for_frames(out)
     p.send_signal(signal.SIGINT)
     _, stderr = p.communicate(timeout=60)
-    assert p.returncode == 130
-    assert "interrupted at step" in stderr and "Traceback" not in stderr
+    assert p.returncode == 75
+    assert "stopped at step" in stderr and "--resume" in stderr and "Traceback" not in stderr
+    assert slipsim.runner.has_checkpoint(out)
     run = slipsim.open_run(out)
-    last = run.series.step.values[-1]
-    # the last state is recorded by every schedule, although fields and snapshots are rarer
-    assert run.fields.step.values[-1] == last and run.snapshots.step.values[-1] == last
+    # the frames on schedule up to the checkpoint, and no "final" one (a resumed run lacks it)
+    assert np.all(run.series.step.values % 10 == 0) and len(run.series.step) > 1
+    assert np.all(run.snapshots.step.values % 5000 == 0)

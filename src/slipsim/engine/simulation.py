@@ -2,7 +2,8 @@
 
 Loop order (``Simulation.run``):
 
-1. ask every reporter for the next step it wants (the final step is always wanted);
+1. let the reporters that act between frames (checkpoints) act, then ask every reporter
+   for the next step it wants (the final step is always wanted);
 2. advance the compiled kernel to one step past it, in chunks short enough for
    progress lines and Ctrl-C (the kernel runs many steps per call);
 3. build one :class:`SystemFrame` of that step — both leapfrog buffers together hold
@@ -43,13 +44,15 @@ from .kernels import (
     advance,
     lattice_energy,
 )
-from ..io.reporters import MarksIntervals
+from ..io.reporters import BetweenFrames, MarksIntervals
 from .system import build_system
 
 #: Below this many slider particles one thread is faster than starting a parallel region per step.
 SERIAL_BELOW = 2000
 #: Wall time one compiled call aims at, so that progress and Ctrl-C stay responsive.
 CHUNK_SECONDS = 0.25
+#: Signals that stop a run between chunks (KeyboardInterrupt from :meth:`Simulation.run`).
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 class _Mark(NamedTuple):
@@ -63,16 +66,19 @@ class _Mark(NamedTuple):
 
 @contextlib.contextmanager
 def _interrupt_between_chunks():
-    """Turn SIGINT into a flag checked between chunks (main thread only)."""
+    """Turn SIGINT and SIGTERM (a scheduler's wall time) into a flag checked between chunks
+    (main thread only)."""
     if threading.current_thread() is not threading.main_thread():
         yield lambda: False
         return
     hits = []
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: hits.append(signum))
+    previous = {sig: signal.signal(sig, lambda signum, frame: hits.append(signum))
+                for sig in STOP_SIGNALS}
     try:
         yield lambda: bool(hits)
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 class SystemFrame:
@@ -269,8 +275,9 @@ class Simulation:
             progress: Callable | None = None) -> None:
         """Run until step ``steps`` (default: the configured total) has been reported.
 
-        Ctrl-C (SIGINT) is honoured between compiled chunks, never inside one, so the
-        state is always consistent when KeyboardInterrupt propagates.
+        Ctrl-C (SIGINT) and SIGTERM are honoured between compiled chunks, never inside one
+        nor inside a reporter, so the state is always consistent (and can be saved, see
+        :class:`~slipsim.io.reporters.BetweenFrames`) when KeyboardInterrupt propagates.
         """
         with _interrupt_between_chunks() as interrupted:
             self._run(steps, list(reporters), progress, interrupted)
@@ -283,9 +290,12 @@ class Simulation:
         rate = None   # steps per second, measured
         # once: a Protocol isinstance check costs more than a frame the slip trigger looks at
         marking = [r for r in reporters if isinstance(r, MarksIntervals)]
+        pausing = [r for r in reporters if isinstance(r, BetweenFrames)]
         t_start = _time.perf_counter()
         steps_start = self.step
         while True:
+            for r in pausing:
+                r.between_frames(self.step)
             wants = [w for r in reporters if (w := r.next_step(self._next_observed)) is not None]
             target = min(min(wants, default=final), final)
             while self.step < target + 1:
@@ -332,8 +342,8 @@ class Simulation:
         self.system.restore_state(saved["system"])
         self.step = saved["step"]
         self._next_observed = saved["next_observed"]
-        m = saved["mark"]
-        self._mark = m._replace(bottom=m.bottom.copy(), dissipated=m.dissipated.copy())
+        step, bottom, dissipated = saved["mark"]   # a _Mark, or its fields from a checkpoint
+        self._mark = _Mark(int(step), bottom.copy(), dissipated.copy())
 
     def _mark_interval(self, step: int) -> None:
         """Start a new interval after the frame of ``step``: its quantities count from here.
@@ -346,18 +356,6 @@ class Simulation:
         self._mark = _Mark(step, s.lattice(s.pos, step % 2)[:, 0].copy(),
                            self._mark.dissipated + open_)
         open_[...] = 0.0
-
-    def observe_last(self, reporters: Iterable) -> int | None:
-        """Report the last complete state as the final frame (after Ctrl-C); returns its step."""
-        last = self.step - 1
-        if last < 0:
-            return None
-        # writers skip a step a schedule has already recorded, so this completes the others
-        frame = SystemFrame(self, last)
-        for r in reporters:
-            r.report(frame, final=True)
-        self._next_observed = last + 1
-        return last
 
     # -- observables needing the junction table ---------------------------------------------
     def junction_energy(self, bottom: np.ndarray) -> float:

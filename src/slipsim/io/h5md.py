@@ -66,7 +66,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from slipsim.errors import NO_SPACE, DiskFull
+from slipsim.errors import NO_SPACE, CorruptFile, DiskFull
 from slipsim.io.files import default_mode, write_text
 from slipsim.io.reporters import Frame, Periodic, SlipTrigger
 from slipsim.observables import INTERVAL_FIELDS, SERIES, SNAPSHOT, fields_of
@@ -314,11 +314,14 @@ class H5MDWriter:
         compression: str | None = None,
         slip: SlipTrigger | None = None,
         law: str = "thesis",
+        resume: dict | None = None,
     ):
         self.directory = Path(directory)
         self.path = self.directory / RUN_FILE
-        if self.path.exists():
+        if resume is None and self.path.exists():
             raise FileExistsError(f"{self.path} exists already; refusing to overwrite it")
+        if resume is not None and not self.path.is_file():
+            raise CorruptFile(f"{self.path}: missing; its checkpoint cannot be resumed without it")
         nx, ny, nz = (int(s) for s in shape)
         if min(nx, ny, nz) < 1:
             raise ValueError(f"slider shape must be positive, got {tuple(shape)}")
@@ -365,16 +368,11 @@ class H5MDWriter:
                         every=(series_every, field_every, snapshot_every),
                         compression=compression)
             f.swmr_mode = True  # flushes; from here on only resize + write
-            try:
-                os.link(tmp, self.path)  # atomic and never replaces an existing run.h5
-            except FileExistsError:
-                raise FileExistsError(f"{self.path} exists already; refusing to overwrite it") from None
-            except OSError:  # file system without hard links
-                if self.path.exists():
-                    raise FileExistsError(f"{self.path} exists already; refusing to overwrite it") from None
-                os.rename(tmp, self.path)
+            if resume is not None:
+                self._take_over(resume)
+                os.replace(tmp, self.path)  # atomic: the old file or the resumed one
             else:
-                os.unlink(tmp)
+                self._link(tmp)
         except BaseException:
             if self._file is not None:
                 try:
@@ -389,6 +387,65 @@ class H5MDWriter:
             self._closed = True
             raise
         self._last_flush = _time.monotonic()
+
+    def _link(self, tmp: str) -> None:
+        """Give the new file at ``tmp`` its name, never replacing an existing run.h5."""
+        try:
+            os.link(tmp, self.path)  # atomic and never replaces an existing run.h5
+        except FileExistsError:
+            raise FileExistsError(f"{self.path} exists already; refusing to overwrite it") from None
+        except OSError:  # file system without hard links
+            if self.path.exists():
+                raise FileExistsError(f"{self.path} exists already; refusing to overwrite it") from None
+            os.rename(tmp, self.path)
+        else:
+            os.unlink(tmp)
+
+    # -- checkpoints -------------------------------------------------------------------
+
+    def state(self) -> dict:
+        """What a writer resuming this one needs, after a :meth:`flush` (so that the file and
+        the state agree): each schedule's committed rows and last step, the look-back
+        frames held (``(step, time, fields, mark)``)."""
+        self.flush()
+        return {"schedules": {s.name: {"written": s.written, "last_step": s.last_step,
+                                       "last_committed": s.last_committed}
+                              for s in self._schedules},
+                "lookback": [(step, t, dict(values), mark)
+                             for step, t, values, mark in self._lookback]}
+
+    def _take_over(self, state: dict) -> None:
+        """Copy into the new file the rows of the run file that ``state`` (:meth:`state`)
+        had committed, dropping any committed after it, and go on from that state."""
+        for s in self._schedules:   # room for the copy, as for a flush
+            s.pending = state["schedules"][s.name]["written"]
+        try:
+            self._reserve()
+        finally:
+            for s in self._schedules:
+                s.pending = 0
+        # as a reader opens it: a killed writer's file still says "open for SWMR write"
+        with h5py.File(self.path, "r", swmr=True, locking=False) as old:
+            for s in self._schedules:
+                st = state["schedules"][s.name]
+                n = st["written"]
+                steps = old[s.step_ds.name][:n] if s.step_ds.name in old else np.zeros(0)
+                if len(steps) < n or (n and (steps.min() < 0
+                                             or int(steps[-1]) != st["last_committed"])):
+                    raise CorruptFile(f"{self.path}: lacks {s.name} frames up to step "
+                                      f"{st['last_committed']} that its checkpoint has")
+                for ds in (s.step_ds, s.time_ds, *s.values.values()):
+                    ds.resize(n, axis=0)
+                    src = old[ds.name]
+                    rows = max(1, (64 << 20) // max(1, src.dtype.itemsize
+                                                    * int(np.prod(src.shape[1:], dtype=np.int64))))
+                    for a in range(0, n, rows):
+                        ds[a:min(n, a + rows)] = src[a:min(n, a + rows)]
+                s.written = n
+                s.last_step = int(st["last_step"])
+                s.last_committed = st["last_committed"]
+        self._lookback = list(state["lookback"])
+        self._file.flush()
 
     # -- construction --------------------------------------------------------------
 

@@ -124,3 +124,16 @@ class MarksIntervals(Protocol):
 
     def marks_interval(self, step: int) -> bool:
         """Whether the interval quantities restart after the frame of ``step``."""
+
+
+@runtime_checkable
+class BetweenFrames(Protocol):
+    """A reporter that also acts where no frame is half reported (a checkpoint writer).
+
+    :meth:`between_frames` is called before each advance to the next requested frame: every
+    frame so far has been reported and its interval marked, so the whole state (the
+    simulation's and the other reporters') can be saved there and resumed bit for bit.
+    """
+
+    def between_frames(self, step: int) -> None:
+        """Act at the simulation's current ``step`` (reporters may be flushed, not fed)."""

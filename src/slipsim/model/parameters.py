@@ -312,6 +312,9 @@ class OutputConfig(_Section):
     field_every_slipping: int = Field(0, ge=0)
     slip_trigger: float | None = Field(None, gt=0)  # m/s; None: derived.default_slip_speed
     slip_lookback: int = Field(10, ge=0)  # dense frames kept in memory before the trigger fires
+    # checkpoints (io/checkpoint.py): every so many steps (None: not by steps) and/or wall seconds
+    checkpoint_every: int | None = Field(None, ge=1)
+    checkpoint_interval: float = Field(600.0, gt=0)
 
     @model_validator(mode="after")
     def _dense_within_sparse(self) -> "OutputConfig":
