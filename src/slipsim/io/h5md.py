@@ -288,6 +288,11 @@ class H5MDWriter:
     previous recorded one: the writer marks the interval at each frame it records, and a
     look-back frame's is the difference of two frames' values since that same mark.
 
+    ``resume`` (the :meth:`state` a checkpoint saved) continues an existing ``run.h5``: the
+    file is built anew under a temporary name, the rows committed by that state are copied
+    into it (any committed later are dropped) and it replaces ``run.h5`` atomically, so the
+    finished file is the one an uninterrupted run writes.
+
     ``compression`` (None, "gzip" or "lzf") applies to fields and snapshots; their junction
     counts (``Quantity.count``) are gzip-compressed whatever it says (lossless, ~9x smaller,
     a few per cent of the write time).  Off by default for the rest: measured on
