@@ -123,6 +123,17 @@ def test_checkpoint_every_keeps_the_two_newest_and_a_finished_run_none(tmp_path)
     assert not (out / CHECKPOINTS).exists()
 
 
+def test_checkpoints_change_no_recorded_value(tmp_path):
+    for name, extra in (("plain", ()), ("every", ("output.checkpoint_every=37",))):
+        runner.run(make_config(*SMALL, *SLIPPING, *extra, source="thesis"), tmp_path / name)
+    plain, every = datasets(tmp_path / "plain" / "run.h5"), datasets(tmp_path / "every" / "run.h5")
+    assert sorted(plain) == sorted(every)
+    config = ("parameters/config_toml", "parameters/config_json")   # they name the key
+    for name in plain:
+        if name not in config:
+            np.testing.assert_array_equal(plain[name], every[name], err_msg=name)
+
+
 def test_a_short_run_with_the_default_interval_writes_no_checkpoint(tmp_path, monkeypatch):
     def refuse(*args, **kw):
         raise AssertionError("a checkpoint was written")

@@ -24,6 +24,7 @@ import hashlib
 import io
 import json
 import os
+import shutil
 import sys
 import tempfile
 import time
@@ -85,9 +86,9 @@ def write_checkpoint(directory: Path, step: int, meta: dict, arrays: dict) -> Pa
         os.chmod(tmp, default_mode())
         os.replace(tmp, path)
         _fsync_directory(directory)
-    except OSError as exc:
+    except BaseException as exc:   # also a second Ctrl-C: never leave the temporary file
         Path(tmp).unlink(missing_ok=True)
-        if exc.errno in NO_SPACE:
+        if isinstance(exc, OSError) and exc.errno in NO_SPACE:
             raise DiskFull(f"{path}: {os.strerror(exc.errno)}; the run stops here, its previous "
                            "checkpoint and frames are kept") from None
         raise
@@ -204,12 +205,7 @@ class Checkpointer:
 
     def discard(self) -> None:
         """Remove the checkpoints (the run has finished: nothing is left to resume)."""
-        for path in checkpoint_files(self.directory):
-            path.unlink(missing_ok=True)
-        try:
-            self.directory.rmdir()
-        except OSError:
-            pass
+        shutil.rmtree(self.directory, ignore_errors=True)
 
     def close(self) -> None:
         pass
