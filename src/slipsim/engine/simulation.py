@@ -10,7 +10,9 @@ Loop order (``Simulation.run``):
 4. repeat until the final step has been reported.
 
 A blow-up detected by the kernel raises :class:`SimulationBlowUp` naming the
-quantity, particle, step and time; reporters are closed by the caller.
+quantity, particle, step and time, after the last step whose state passed every check
+has been reported as the final frame (so a run that blows up at once still records
+step 0); reporters are closed by the caller.
 """
 from __future__ import annotations
 
@@ -297,7 +299,11 @@ class Simulation:
                 if interrupted():
                     raise KeyboardInterrupt
                 t0 = _time.perf_counter()
-                self.advance(n)
+                try:
+                    self.advance(n)
+                except SimulationBlowUp:
+                    self.observe_last(reporters)  # the last good frame (step 0 at least)
+                    raise
                 elapsed = _time.perf_counter() - t0
                 if elapsed > 0:
                     rate = n / elapsed
@@ -348,9 +354,10 @@ class Simulation:
         open_[...] = 0.0
 
     def observe_last(self, reporters: Iterable) -> int | None:
-        """Report the last complete state as the final frame (after Ctrl-C); returns its step."""
+        """Report the last complete state as the final frame (after Ctrl-C or a blow-up);
+        returns its step, None when there is none."""
         last = self.step - 1
-        if last < 0:
+        if last < 0 or not self._passed_checks(last):
             return None
         # writers skip a step a schedule has already recorded, so this completes the others
         frame = SystemFrame(self, last)
@@ -358,6 +365,21 @@ class Simulation:
             r.report(frame, final=True)
         self._next_observed = last + 1
         return last
+
+    def _passed_checks(self, last: int) -> bool:
+        """Whether the state of step ``last`` (= step − 1) passed every check of the kernel.
+
+        After a blow-up the kernel has completed step ``last``, so its frame can be built,
+        but only the position it reached (step ``last`` + 1) may be what failed; a junction
+        check of ``last`` itself, or a velocity ahead of it that is not finite, rules its
+        frame out too (the frame before is already overwritten).
+        """
+        s = self.system
+        code, _, at = s.totals.error
+        if code == 0:
+            return True
+        return (at == self.step and not s.contacts.err.any()
+                and bool(np.isfinite(s.lattice(s.vel, 1 - last % 2)).all()))
 
     # -- observables needing the junction table ---------------------------------------------
     def junction_energy(self, bottom: np.ndarray) -> float:
