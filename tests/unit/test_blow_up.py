@@ -56,3 +56,24 @@ def test_a_frame_whose_own_junctions_failed_their_check_is_not_recorded():
     sim, rec, step = _blow_up(5.0)
     assert step == 3 and sim.system.contacts.err.any()
     assert rec.steps == [0, 1] and sim.observe_last([]) is None
+
+
+SHORT_BASE = ["--set", "slider.nx=5", "--set", "slider.ny=4", "--set", "slider.nz=3",
+              "--set", "run.time=0.2", "--set", "run.settle_time=0.01", "--quiet"]
+
+
+def test_a_slider_pushed_off_the_end_of_the_base_is_told_the_base_length_it_needs(tmp_path,
+                                                                                    capsys):
+    code = main(["run", "thesis", "--out", str(tmp_path / "short"), *SHORT_BASE,
+                 "--set", "base.length=6"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 3
+    line = err[-1]
+    assert line.startswith("slipsim: error: the slider left the base at step ")
+    assert "fell off its end" in line and "blew up" not in line and "domain" not in line
+    need = int(line.split("needs base.length >= ")[1].split()[0])
+    assert need == 9 and line.endswith("got 6)")
+    assert slipsim.open_run(tmp_path / "short").series.sizes["time"] > 0
+    # the length it names is enough: the same run on it ends normally
+    assert main(["run", "thesis", "--out", str(tmp_path / "long"), *SHORT_BASE,
+                 "--set", f"base.length={need}"]) == 0

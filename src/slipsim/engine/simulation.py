@@ -34,7 +34,7 @@ from ..interactions.contacts import (
     ERR_OVERCOMPRESSED,
     OVERCOMPRESSED,
 )
-from ..model.derived import derive
+from ..model.derived import derive, required_base_length
 from .kernels import (
     ACC_DISSIPATED,
     ACC_PISTON_FX,
@@ -400,6 +400,24 @@ class Simulation:
         total = np.where(on, s.table.columns[..., AGE], 0.0).sum(axis=1)
         return total / np.maximum(s.contacts.count, 1)
 
+    def _off_the_base_end(self, pos: np.ndarray) -> str | None:
+        """Where a particle below the domain at ``pos`` went off the far end of the base and
+        the ``base.length`` the run needs (None: it is not past the end, a real blow-up)."""
+        s, d = self.system, self.derived
+        base = s.base.position
+        if s.micro.on or base.shape[0] == 0 or pos[2] >= s.box.z_lo:
+            return None
+        end = float(base[:, 0].max())
+        if pos[0] <= end:
+            return None
+        length, need = self.config.base.length, required_base_length(self.config, d)
+        told = (f"this run needs base.length >= {need} (the slider's {d.nx} l0, the piston's "
+                f"travel of {d.piston_travel / d.l0:.3g} l0 and half a spacing; got {length})"
+                if need > length else
+                f"base.length = {length} covers the piston's travel of "
+                f"{d.piston_travel / d.l0:.3g} l0: the slider slid beyond it")
+        return f"(x = {pos[0]:.4g} m, its last particle at x = {end:.4g} m); {told}"
+
     def _blowup_message(self) -> str:
         code, index, step = (int(v) for v in self.system.totals.error)
         nx, ny, _ = self.system.shape
@@ -408,6 +426,8 @@ class Simulation:
         when = f"at step {step} (t = {step * self.derived.dt:.6g} s)"
         p = self.system.box
         pos = self.system.lattice(self.system.pos, step % 2).reshape(3, -1)[:, index]
+        if code == ERR_OUTSIDE and (off := self._off_the_base_end(pos)) is not None:
+            return f"the slider left the base {when}: {where} fell off its end {off}"
         if code == ERR_NONFINITE:
             what = "position or velocity is not finite"
         elif code == ERR_OUTSIDE:
