@@ -45,22 +45,32 @@ def _format_value(v: float | int) -> str:
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
+    from slipsim.errors import UnrunnableConfig
     from slipsim.model.derived import Derived, calibration_warnings, derive
 
-    cfg = config_from_args(args)
+    try:
+        cfg, refused = config_from_args(args), None
+    except UnrunnableConfig as exc:
+        # its derived values (dt_stable, ...) are what the user needs to fix it: shown, then
+        # the error as the last line
+        cfg, refused = exc.config, exc
     d = derive(cfg)
     warnings = calibration_warnings(cfg, d)
     values = d.as_dict()
     if args.json:
-        print(json.dumps({**values, "warnings": warnings}, indent=2))
-        return 0
-    texts = {k: _format_value(v) for k, v in values.items()}
-    wn = max(map(len, texts))
-    wv = max(map(len, texts.values()))
-    for name, text in texts.items():
-        print(f"{name:<{wn}}  {text:>{wv}}  {Derived.units[name]}")
-    for line in warnings:
-        print(f"warning: {line}")
+        error = {} if refused is None else {"error": str(refused)}
+        print(json.dumps({**values, "warnings": warnings, **error}, indent=2))
+    else:
+        texts = {k: _format_value(v) for k, v in values.items()}
+        wn = max(map(len, texts))
+        wv = max(map(len, texts.values()))
+        for name, text in texts.items():
+            print(f"{name:<{wn}}  {text:>{wv}}  {Derived.units[name]}")
+        for line in warnings:
+            print(f"warning: {line}")
+    if refused is not None:
+        sys.stdout.flush()  # the values before the error line on a shared terminal
+        raise refused
     return 0
 
 

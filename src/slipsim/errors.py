@@ -18,6 +18,16 @@ class ConfigError(SlipsimError, ValueError):
     exit_code = 2
 
 
+class UnrunnableConfig(ConfigError):
+    """A configuration valid key by key whose derived values rule a run out (an unstable
+    time step, a load that drives the junctions through the base): ``config`` is the
+    validated configuration, so that ``slipsim info`` can still show those values."""
+
+    def __init__(self, message: str, config=None):
+        super().__init__(message)
+        self.config = config
+
+
 class SimulationBlowUp(SlipsimError, RuntimeError):
     """The integration became unphysical (non-finite value, particle left the domain, ...)."""
 

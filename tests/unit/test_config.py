@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import json
 import math
+import pickle
 import os
 import subprocess
 import sys
@@ -13,7 +14,7 @@ import pydantic
 import pytest
 
 from slipsim.cli import main
-from slipsim.errors import ConfigError
+from slipsim.errors import ConfigError, UnrunnableConfig
 from slipsim.model.derived import Derived, calibration_warnings, derive, required_base_length
 from slipsim.model.parameters import (
     SimulationConfig,
@@ -449,6 +450,54 @@ def test_cli_info_prints_warnings_prefixed(capsys):
     assert main(["info", "thesis", "--set", "material.youngs_modulus=9e7"]) == 0
     warned = [l for l in capsys.readouterr().out.splitlines() if l.startswith("warning: ")]
     assert len(warned) == 1 and "§6.1" in warned[0]
+
+
+def test_cli_info_on_an_unstable_dt_prints_every_value_then_the_error_last(capsys):
+    assert main(["info", "thesis", "--set", "damping.q=0.5"]) == 2
+    captured = capsys.readouterr()
+    lines = captured.out.splitlines()
+    assert len(lines) == len(Derived.units)                 # dt_stable among them
+    by_name = {line.split()[0]: line.split() for line in lines}
+    dt_stable = float(by_name["dt_stable"][1])
+    assert dt_stable < float(by_name["dt"][1])
+    err = captured.err.splitlines()
+    assert len(err) == 1 and err[0].startswith("slipsim: error: integrator.dt: must be < ")
+    # the value it shows is one to run with
+    assert main(["info", "thesis", "--set", "damping.q=0.5",
+                 "--set", f"integrator.dt={0.99 * dt_stable!r}"]) == 0
+
+
+def test_cli_info_json_on_an_unstable_dt_has_the_values_and_an_error_entry(capsys):
+    assert main(["info", "thesis", "--json", "--set", "damping.q=0.5"]) == 2
+    captured = capsys.readouterr()
+    out = json.loads(captured.out)
+    assert set(Derived.units) <= set(out) and out["dt_stable"] < out["dt"]
+    assert out["error"].startswith("integrator.dt: must be < ") and out["warnings"] == []
+    assert captured.err == f"slipsim: error: {out['error']}\n"
+
+
+def test_cli_info_on_a_load_that_overcompresses_shows_the_values_too(capsys):
+    assert main(["info", "thesis", "--set", "load.gravity=1e7"]) == 2
+    captured = capsys.readouterr()
+    assert "compression_peak" in captured.out
+    assert captured.err.startswith("slipsim: error: load.gravity: must be < ")
+
+
+@pytest.mark.parametrize("bad", ["slider.nx=0", "material.youngs_modulus=1e300",
+                                 "integrator.dt=-1"])
+def test_cli_info_prints_nothing_but_the_error_for_other_bad_input(bad, capsys):
+    assert main(["info", "thesis", "--set", bad]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and captured.err.count("\n") == 1
+
+
+def test_unrunnable_config_survives_pickling_as_a_config_error():
+    # sweeps send a member's error between processes
+    with pytest.raises(UnrunnableConfig) as exc:
+        load_config("thesis", ["damping.q=0.5"])
+    assert exc.value.config.damping.q == 0.5
+    back = pickle.loads(pickle.dumps(exc.value))
+    assert isinstance(back, ConfigError) and str(back) == str(exc.value)
 
 
 def test_cli_bad_file_exits_2_with_one_line_and_no_traceback(tmp_path, capsys):

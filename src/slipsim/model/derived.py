@@ -507,7 +507,7 @@ def calibration_warnings(cfg: "SimulationConfig", d: Derived) -> list[str]:
             "reach l0, and can sink into the base"
         )
     unstable = stability_problem(d)
-    if unstable is not None:
+    if unstable is not None and cfg.integrator.allow_unstable:  # else an error, not a warning
         w.append(f"{unstable}: the integration is unstable (allowed by integrator.allow_unstable)")
     late = [k for k, seg in enumerate(piston_segments(cfg)) if seg.start >= d.run_time]
     if piston_on and cfg.piston.schedule and late and d.settle_steps < d.steps:

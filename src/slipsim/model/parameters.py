@@ -16,7 +16,7 @@ from typing import Any, Literal, Sequence, get_args
 import tomli_w
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from slipsim.errors import ConfigError
+from slipsim.errors import ConfigError, UnrunnableConfig
 from slipsim.model.derived import (
     INT_MAX,
     check_derived,
@@ -426,10 +426,11 @@ def validate_config(raw: dict[str, Any]) -> SimulationConfig:
     check_derived(d)
     overcompressed = overcompression_problem(cfg, d)
     if overcompressed is not None:
-        raise ConfigError(overcompressed)
+        raise UnrunnableConfig(overcompressed, cfg)
     unstable = stability_problem(d)
     if unstable is not None and not cfg.integrator.allow_unstable:
-        raise ConfigError(f"{unstable}; set integrator.allow_unstable = true to run anyway")
+        raise UnrunnableConfig(f"{unstable}; set integrator.allow_unstable = true to run anyway",
+                               cfg)
     return cfg
 
 
