@@ -41,6 +41,8 @@ HOLLOW_DROP = 1.0 - math.sqrt(0.5)
 _MATERIAL = "material.youngs_modulus, material.particle_mass, material.l0 / material.density"
 #: The settings of the normal load: gravity (g′) and the load applied on the top face.
 _LOAD = "load.gravity / load.compression, load.normal_force / load.pressure"
+#: a number of steps comes from a time and the time step, whose default the material sets
+_STEP_COUNT = "integrator.dt (default τ/5, from the material)"
 
 
 def _unit(unit: str, source: str = _MATERIAL):
@@ -70,7 +72,7 @@ class Derived:
     kt: float = _unit("N/m", "contact.kt_ratio")
     eta_normal: float = _unit("kg/s", "damping.q_contact, contact.kn_ratio")
     tau: float = _unit("s")
-    dt: float = _unit("s")
+    dt: float = _unit("s", _STEP_COUNT)
     omega_max: float = _unit("rad/s")
     omega_max_dt: float = _unit("1")
     gamma_max: float = _unit("1/s")
@@ -100,8 +102,8 @@ class Derived:
     base_nx: int = _unit("1", "base.length, base.spacing, base.angle")
     base_ny: int = _unit("1", "base.width, base.spacing, base.angle")
     n_base: int = _unit("1", "base.length, base.width, base.spacing, base.angle")
-    steps: int = _unit("1", "run.steps / run.time")
-    settle_steps: int = _unit("1", "run.settle_time")
+    steps: int = _unit("1", f"run.steps / run.time, {_STEP_COUNT}")
+    settle_steps: int = _unit("1", f"run.settle_time, {_STEP_COUNT}")
     mass_total: float = _unit("kg", "material.particle_mass, slider.nx, slider.ny, slider.nz")
     weight: float = _unit("N", "load.gravity / load.compression")
     #: the load applied on the top face besides gravity (total), and its share per top particle

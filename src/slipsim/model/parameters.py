@@ -8,6 +8,7 @@ in here, so a ``SimulationConfig`` is always fully resolved.
 """
 from __future__ import annotations
 
+import datetime
 import tomllib
 from importlib import resources
 from pathlib import Path
@@ -511,8 +512,10 @@ def _set_key(raw: dict, parts: tuple[str, str], value: Any, item: str, set_by_ov
 
 
 def _clip(text: str, n: int = 60) -> str:
-    """``text``, cut to ``n`` characters for an error message."""
-    return text if len(text) <= n else text[:n] + "..."
+    """``text``, cut to ``n`` characters for an error message, a line break or other
+    control character in it escaped (the message stays one line)."""
+    text = text if len(text) <= n else text[:n] + "..."
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
 # ----------------------------------------------------------------------------
@@ -560,6 +563,8 @@ def _got(v: Any) -> str:
         return "true" if v else "false"
     if isinstance(v, dict):
         return "a table"
+    if isinstance(v, (datetime.date, datetime.time)):  # TOML dates and times, as written
+        return v.isoformat()
     return _clip(repr(v))
 
 
