@@ -12,6 +12,7 @@ import math
 import tempfile
 from pathlib import Path
 
+import pytest
 import tomli_w
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -239,3 +240,183 @@ def test_any_text_as_a_configuration_file_gives_a_config_or_a_one_line_config_er
         path = Path(tmp) / "c.toml"
         path.write_bytes(text.encode("utf-8", "surrogatepass"))
         _one_line_config_error(lambda: load_config(path))
+
+
+# ---------------------------------------------------------------- named bad inputs
+
+OSLO, AGING = "contact.law=oslo", "contact.law=aging"
+#: (``--set`` overrides on the thesis preset, the field the error must start with); the
+#: exact messages of the common ones are pinned in test_config.py.
+BAD_SETS = [
+    # slider
+    pytest.param(["slider.ny=0"], "slider.ny", id="slider-ny-zero"),
+    pytest.param(["slider.nz=1"], "slider.nz", id="slider-nz-one-layer"),
+    pytest.param(["slider.nx=2.5"], "slider.nx", id="slider-nx-fraction"),
+    pytest.param(["slider.drop_height=-1"], "slider.drop_height", id="slider-drop-negative"),
+    pytest.param(["slider.nx=1979-05-27"], "slider.nx", id="slider-nx-a-date"),
+    pytest.param(["slider={nx=0}"], "slider.nx", id="slider-table-form-bad-nx"),
+    # material
+    pytest.param(["material.l0=0"], "material.l0", id="material-l0-zero"),
+    pytest.param(["material.density=-5"], "material.density", id="material-density-negative"),
+    pytest.param(["material.particle_mass=inf"], "material.particle_mass", id="material-mass-inf"),
+    pytest.param(["material.k2_ratio=11"], "material.k2_ratio", id="material-k2-ratio-above-10"),
+    pytest.param(["material.youngs_modulus=[1,2]"], "material.youngs_modulus",
+                 id="material-modulus-a-list"),
+    pytest.param(["material.l0=0.01", "material.density=1000"], "material",
+                 id="material-l0-and-density"),
+    pytest.param(["material.l0=1e-300"], "material.youngs_modulus, material.particle_mass, "
+                 "material.l0", id="material-l0-overflows-the-derived-values"),
+    pytest.param(["material.youngs_modulus=1e300"], "run.steps / run.time, integrator.dt",
+                 id="material-modulus-makes-too-many-steps"),
+    # damping
+    pytest.param(["damping.q=-0.1"], "damping.q", id="damping-q-negative"),
+    pytest.param(["damping.q_contact=2"], "damping.q_contact", id="damping-q-contact-above-1"),
+    pytest.param(['damping.q="high"'], "damping.q", id="damping-q-a-string"),
+    pytest.param(["damping.eta=1"], "damping.eta", id="damping-unknown-key"),
+    # base
+    pytest.param(["base.kind=square"], "base.kind", id="base-unknown-kind"),
+    pytest.param(["base.hurst=0.5"], "base.hurst", id="base-self-affine-key-on-lattice"),
+    pytest.param(["base.kind=self_affine", "base.hurst=2"], "base.hurst", id="base-hurst-above-1"),
+    pytest.param(["base.kind=self_affine", "base.short_cutoff=0.5"], "base.short_cutoff",
+                 id="base-short-cutoff-below-nyquist"),
+    pytest.param(["base.kind=self_affine", "base.long_cutoff=1000"], "base.long_cutoff",
+                 id="base-long-cutoff-beyond-the-base"),
+    pytest.param(["base.kind=incommensurate", "base.angle=60"], "base.angle",
+                 id="base-angle-above-45"),
+    pytest.param(["base.kind=incommensurate", "base.spacing=1e-5"], "base.length, base.width, "
+                 "base.spacing", id="base-incommensurate-too-many-spacings"),
+    pytest.param(["base.width=3.5"], "base.width", id="base-width-fraction"),
+    pytest.param(["base.enabled=yes"], "base.enabled", id="base-enabled-not-a-bool"),
+    pytest.param(["base.length=9223372036854775807"], "base.length", id="base-length-huge"),
+    # contact, the thesis law, the Oslo and the aging law
+    pytest.param(["contact.law=coulomb"], "contact.law", id="contact-unknown-law"),
+    pytest.param(["contact.kb_ratio=0"], "contact.kb_ratio", id="contact-kb-ratio-zero"),
+    pytest.param(["contact.critical_force=-1"], "contact.critical_force",
+                 id="contact-critical-force-negative"),
+    pytest.param(["contact.irreversible=true"], "contact.irreversible",
+                 id="contact-irreversible-without-critical-force"),
+    pytest.param(["contact.mu_static=0.4"], "contact.mu_static", id="contact-oslo-key-on-thesis"),
+    pytest.param([OSLO, "contact.mu_dynamic=0.5"], "contact.mu_dynamic",
+                 id="contact-oslo-dynamic-above-static"),
+    pytest.param([OSLO, "contact.junctions_per_site=0"], "contact.junctions_per_site",
+                 id="contact-oslo-no-junctions"),
+    pytest.param([OSLO, "contact.threshold_spread=1"], "contact.threshold_spread",
+                 id="contact-oslo-spread-one"),
+    pytest.param([OSLO, "contact.reattach_time=0"], "contact.reattach_time",
+                 id="contact-oslo-reattach-zero"),
+    pytest.param([OSLO, "contact.kt_ratio=nan"], "contact.kt_ratio", id="contact-oslo-kt-nan"),
+    pytest.param([OSLO, "contact.adhesion=1.5"], "contact.adhesion",
+                 id="contact-oslo-with-adhesion"),
+    pytest.param([OSLO, "base.kind=self_affine"], "contact.law", id="contact-oslo-on-rough-base"),
+    pytest.param([AGING], "contact.law", id="contact-aging-without-rate-and-time"),
+    pytest.param(["contact.aging_time=1"], "contact.aging_time",
+                 id="contact-aging-key-on-thesis"),
+    # piston, its schedule
+    pytest.param(["piston.velocity=-1"], "piston.velocity", id="piston-velocity-negative"),
+    pytest.param(["piston.kw_ratio=20"], "piston.kw_ratio", id="piston-kw-ratio-above-10"),
+    pytest.param(["piston.gap=-1"], "piston.gap", id="piston-gap-negative"),
+    pytest.param(["piston.z_min=10"], "piston.z_min", id="piston-band-above-the-slider"),
+    pytest.param(["piston.z_min=2", "piston.z_max=1"], "piston.z_min, piston.z_max",
+                 id="piston-band-reversed"),
+    pytest.param(["piston.z_min=0.2", "piston.z_max=0.5"], "piston.z_min, piston.z_max",
+                 id="piston-band-between-layers"),
+    pytest.param(["piston.schedule=[]"], "piston.schedule", id="piston-schedule-empty"),
+    pytest.param(["piston.schedule=3"], "piston.schedule", id="piston-schedule-a-number"),
+    pytest.param(["piston.schedule=[{duration=1}]"], "piston.schedule[0].velocity",
+                 id="piston-schedule-segment-without-velocity"),
+    pytest.param(["piston.schedule=[{duration=1, velocity=0.1}, {duration=-1, velocity=0}]"],
+                 "piston.schedule[1].duration", id="piston-schedule-negative-duration"),
+    pytest.param(["piston.schedule=[{duration=1, velocity=0.1, x=1}]"], "piston.schedule[0].x",
+                 id="piston-schedule-unknown-key"),
+    pytest.param(['piston.schedule=[{duration=1, velocity="fast"}]'],
+                 "piston.schedule[0].velocity", id="piston-schedule-velocity-a-string"),
+    pytest.param(["piston.velocity=0.1", "piston.schedule=[{duration=1, velocity=0.1}]"],
+                 "piston", id="piston-velocity-and-schedule"),
+    # load
+    pytest.param(["load.gravity=-1"], "load.gravity", id="load-gravity-negative"),
+    pytest.param(["load.compression=-0.1"], "load.compression", id="load-compression-negative"),
+    pytest.param(["load.normal_force=-3"], "load.normal_force", id="load-force-negative"),
+    pytest.param(["load.pressure=nan"], "load.pressure", id="load-pressure-nan"),
+    pytest.param(["load.normal_force=1", "load.pressure=1"], "load",
+                 id="load-force-and-pressure"),
+    pytest.param(["load.gravity=1", "load.compression=0.1"], "load",
+                 id="load-gravity-and-compression"),
+    # integrator
+    pytest.param(["integrator.dt=inf"], "integrator.dt", id="integrator-dt-inf"),
+    pytest.param(["integrator.dt=-1"], "integrator.dt", id="integrator-dt-negative"),
+    pytest.param(["integrator.threads=0"], "integrator.threads", id="integrator-no-threads"),
+    pytest.param(["integrator.threads=1.5"], "integrator.threads", id="integrator-threads-fraction"),
+    pytest.param(["integrator.allow_unstable=1"], "integrator.allow_unstable",
+                 id="integrator-allow-unstable-not-a-bool"),
+    # run
+    pytest.param(["run.steps=-1"], "run.steps", id="run-steps-negative"),
+    pytest.param(["run.time=-1"], "run.time", id="run-time-negative"),
+    pytest.param(["run.settle_time=-1"], "run.settle_time", id="run-settle-negative"),
+    pytest.param(["run.steps=1e3"], "run.steps", id="run-steps-a-float"),
+    pytest.param(["run.time=1e300"], "run.steps / run.time", id="run-time-too-many-steps"),
+    pytest.param(["run.time=07:32:00"], "run.time", id="run-time-a-toml-time"),
+    pytest.param(["run.steps=1", "run.time=1"], "run", id="run-steps-and-time"),
+    # output
+    pytest.param(["output.series_every=-1"], "output.series_every", id="output-series-negative"),
+    pytest.param(["output.snapshot_every=1.5"], "output.snapshot_every",
+                 id="output-snapshots-fraction"),
+    pytest.param(["output.slip_trigger=0"], "output.slip_trigger", id="output-trigger-zero"),
+    pytest.param(["output.slip_lookback=-2"], "output.slip_lookback", id="output-lookback-negative"),
+    pytest.param(["output.field_every_slipping=2000"], "output.field_every_slipping",
+                 id="output-dense-above-sparse"),
+    pytest.param(["output.field_every=0", "output.field_every_slipping=5"],
+                 "output.field_every_slipping", id="output-dense-without-fields"),
+    pytest.param(["output.nosuch=1"], "output.nosuch", id="output-unknown-key"),
+    # seed
+    pytest.param(["seed=1.5"], "seed", id="seed-fraction"),
+    pytest.param(["seed=18446744073709551616"], "seed", id="seed-above-2-63"),
+    pytest.param(['seed="one"'], "seed", id="seed-a-string"),
+    pytest.param(["seed=1979-05-27"], "seed", id="seed-a-date"),
+    # --set itself
+    pytest.param(["slider.nx"], "--set", id="set-without-equals"),
+    pytest.param(["=3"], "--set", id="set-without-key"),
+    pytest.param(["slider.=3"], "--set", id="set-empty-key-part"),
+    pytest.param(["a.b.c=1"], "--set", id="set-three-part-key"),
+    pytest.param(["slider..nx=1"], "--set", id="set-double-dot"),
+    pytest.param(["slider.n\nx=1"], "slider.n\\nx: unknown key", id="set-key-with-a-line-break"),
+    pytest.param(["slider.nx="], "slider.nx", id="set-empty-value"),
+    pytest.param(["slider.nx==3"], "slider.nx", id="set-double-equals"),
+    pytest.param(["nosuch.key=1"], "nosuch", id="set-unknown-section"),
+    pytest.param(["run=3", "run.steps=1"], "--set run.steps=1", id="set-into-a-non-table"),
+    pytest.param(["slider=[1]"], "slider", id="set-a-section-to-a-list"),
+]
+
+
+@pytest.mark.parametrize("overrides, field", BAD_SETS)
+def test_each_named_bad_input_is_one_line_naming_its_field_with_exit_2(overrides, field, capsys):
+    assert main(["info", "thesis", *(f"--set={o}" for o in overrides)]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    assert captured.err.count("\n") == 1, captured.err
+    assert captured.err.startswith(f"slipsim: error: {field}"), captured.err
+
+
+#: (a configuration file's text, the field its error must start with).
+BAD_FILES = [
+    pytest.param("[[slider]]\nnx = 3\n", "slider", id="file-slider-an-array-of-tables"),
+    pytest.param("[piston.schedule]\nduration = 1\nvelocity = 1\n", "piston.schedule",
+                 id="file-schedule-a-single-table"),
+    pytest.param("[piston]\nschedule = [{duration = 1, velocity = 0.1}, 3]\n",
+                 "piston.schedule[1]", id="file-schedule-item-a-number"),
+    pytest.param("[slider.sub]\nx = 1\n", "slider.sub", id="file-unknown-subsection"),
+    pytest.param("[run]\nsteps = [1, 2]\n", "run.steps", id="file-steps-a-list"),
+    pytest.param("[contact]\nlaw = ['oslo']\n", "contact.law", id="file-law-a-list"),
+    pytest.param("[slider]\nnx = 1e400\n", "slider.nx", id="file-nx-overflowing-float"),
+    pytest.param('"a\\nb" = 1\n', "a\\nb: unknown key", id="file-key-with-a-line-break"),
+]
+
+
+@pytest.mark.parametrize("text, field", BAD_FILES)
+def test_each_named_bad_file_is_one_line_naming_its_field_with_exit_2(text, field, tmp_path,
+                                                                     capsys):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    assert main(["info", str(path)]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and captured.err.count("\n") == 1, captured.err
+    assert captured.err.startswith(f"slipsim: error: {field}"), captured.err

@@ -512,9 +512,13 @@ def _set_key(raw: dict, parts: tuple[str, str], value: Any, item: str, set_by_ov
 
 
 def _clip(text: str, n: int = 60) -> str:
-    """``text``, cut to ``n`` characters for an error message, a line break or other
-    control character in it escaped (the message stays one line)."""
-    text = text if len(text) <= n else text[:n] + "..."
+    """``text``, cut to ``n`` characters for an error message (see :func:`_printable`)."""
+    return _printable(text if len(text) <= n else text[:n] + "...")
+
+
+def _printable(text: str) -> str:
+    """``text`` with a line break or other control character escaped, so that a message
+    echoing it stays one line."""
     return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
@@ -547,7 +551,8 @@ def _table_model(annotation: Any) -> type[BaseModel] | None:
 
 def _key_name(loc: tuple) -> str:
     """``piston.schedule[1].velocity``: sections and keys dotted, list items indexed."""
-    return "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in loc).lstrip(".")
+    return "".join(f"[{p}]" if isinstance(p, int) else f".{_printable(str(p))}"
+                   for p in loc).lstrip(".")
 
 
 def _num(v: Any) -> str:
