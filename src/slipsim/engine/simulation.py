@@ -11,7 +11,9 @@ Loop order (``Simulation.run``):
 4. repeat until the final step has been reported.
 
 A blow-up detected by the kernel raises :class:`SimulationBlowUp` naming the
-quantity, particle, step and time; reporters are closed by the caller.
+quantity, particle, step and time, after the last step whose state passed every check
+has been reported as the final frame (so a run that blows up at once still records
+step 0); reporters are closed by the caller.
 """
 from __future__ import annotations
 
@@ -33,7 +35,7 @@ from ..interactions.contacts import (
     ERR_OVERCOMPRESSED,
     OVERCOMPRESSED,
 )
-from ..model.derived import derive
+from ..model.derived import derive, required_base_length
 from .kernels import (
     ACC_DISSIPATED,
     ACC_PISTON_FX,
@@ -307,7 +309,11 @@ class Simulation:
                 if interrupted():
                     raise KeyboardInterrupt
                 t0 = _time.perf_counter()
-                self.advance(n)
+                try:
+                    self.advance(n)
+                except SimulationBlowUp:
+                    self.observe_last(reporters)  # the last good frame (step 0 at least)
+                    raise
                 elapsed = _time.perf_counter() - t0
                 if elapsed > 0:
                     rate = n / elapsed
@@ -357,6 +363,34 @@ class Simulation:
                            self._mark.dissipated + open_)
         open_[...] = 0.0
 
+    def observe_last(self, reporters: Iterable) -> int | None:
+        """Report the last complete state as the final frame (after a blow-up); returns its
+        step, None when there is none."""
+        last = self.step - 1
+        if last < 0 or not self._passed_checks(last):
+            return None
+        # writers skip a step a schedule has already recorded, so this completes the others
+        frame = SystemFrame(self, last)
+        for r in reporters:
+            r.report(frame, final=True)
+        self._next_observed = last + 1
+        return last
+
+    def _passed_checks(self, last: int) -> bool:
+        """Whether the state of step ``last`` (= step − 1) passed every check of the kernel.
+
+        After a blow-up the kernel has completed step ``last``, so its frame can be built,
+        but only the position it reached (step ``last`` + 1) may be what failed; a junction
+        check of ``last`` itself, or a velocity ahead of it that is not finite, rules its
+        frame out too (the frame before is already overwritten).
+        """
+        s = self.system
+        code, _, at = s.totals.error
+        if code == 0:
+            return True
+        return (at == self.step and not s.contacts.err.any()
+                and bool(np.isfinite(s.lattice(s.vel, 1 - last % 2)).all()))
+
     # -- observables needing the junction table ---------------------------------------------
     def junction_energy(self, bottom: np.ndarray) -> float:
         """½ kb (|d| − l0)² over the junctions (the Oslo law: its junctions' and foundation's
@@ -376,6 +410,24 @@ class Simulation:
         total = np.where(on, s.table.columns[..., AGE], 0.0).sum(axis=1)
         return total / np.maximum(s.contacts.count, 1)
 
+    def _off_the_base_end(self, pos: np.ndarray) -> str | None:
+        """Where a particle below the domain at ``pos`` went off the far end of the base and
+        the ``base.length`` the run needs (None: it is not past the end, a real blow-up)."""
+        s, d = self.system, self.derived
+        base = s.base.position
+        if s.micro.on or base.shape[0] == 0 or pos[2] >= s.box.z_lo:
+            return None
+        end = float(base[:, 0].max())
+        if pos[0] <= end:
+            return None
+        length, need = self.config.base.length, required_base_length(self.config, d)
+        told = (f"this run needs base.length >= {need} (the slider's {d.nx} l0, the piston's "
+                f"travel of {d.piston_travel / d.l0:.3g} l0 and half a spacing; got {length})"
+                if need > length else
+                f"base.length = {length} covers the piston's travel of "
+                f"{d.piston_travel / d.l0:.3g} l0: the slider slid beyond it")
+        return f"(x = {pos[0]:.4g} m, its last particle at x = {end:.4g} m); {told}"
+
     def _blowup_message(self) -> str:
         code, index, step = (int(v) for v in self.system.totals.error)
         nx, ny, _ = self.system.shape
@@ -384,6 +436,8 @@ class Simulation:
         when = f"at step {step} (t = {step * self.derived.dt:.6g} s)"
         p = self.system.box
         pos = self.system.lattice(self.system.pos, step % 2).reshape(3, -1)[:, index]
+        if code == ERR_OUTSIDE and (off := self._off_the_base_end(pos)) is not None:
+            return f"the slider left the base {when}: {where} fell off its end {off}"
         if code == ERR_NONFINITE:
             what = "position or velocity is not finite"
         elif code == ERR_OUTSIDE:

@@ -8,6 +8,7 @@ in here, so a ``SimulationConfig`` is always fully resolved.
 """
 from __future__ import annotations
 
+import datetime
 import tomllib
 from importlib import resources
 from pathlib import Path
@@ -16,7 +17,7 @@ from typing import Any, Literal, Sequence, get_args
 import tomli_w
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from slipsim.errors import ConfigError
+from slipsim.errors import ConfigError, UnrunnableConfig
 from slipsim.model.derived import (
     INT_MAX,
     check_derived,
@@ -429,10 +430,11 @@ def validate_config(raw: dict[str, Any]) -> SimulationConfig:
     check_derived(d)
     overcompressed = overcompression_problem(cfg, d)
     if overcompressed is not None:
-        raise ConfigError(overcompressed)
+        raise UnrunnableConfig(overcompressed, cfg)
     unstable = stability_problem(d)
     if unstable is not None and not cfg.integrator.allow_unstable:
-        raise ConfigError(f"{unstable}; set integrator.allow_unstable = true to run anyway")
+        raise UnrunnableConfig(f"{unstable}; set integrator.allow_unstable = true to run anyway",
+                               cfg)
     return cfg
 
 
@@ -513,8 +515,14 @@ def _set_key(raw: dict, parts: tuple[str, str], value: Any, item: str, set_by_ov
 
 
 def _clip(text: str, n: int = 60) -> str:
-    """``text``, cut to ``n`` characters for an error message."""
-    return text if len(text) <= n else text[:n] + "..."
+    """``text``, cut to ``n`` characters for an error message (see :func:`_printable`)."""
+    return _printable(text if len(text) <= n else text[:n] + "...")
+
+
+def _printable(text: str) -> str:
+    """``text`` with a line break or other control character escaped, so that a message
+    echoing it stays one line."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
 # ----------------------------------------------------------------------------
@@ -546,7 +554,8 @@ def _table_model(annotation: Any) -> type[BaseModel] | None:
 
 def _key_name(loc: tuple) -> str:
     """``piston.schedule[1].velocity``: sections and keys dotted, list items indexed."""
-    return "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in loc).lstrip(".")
+    return "".join(f"[{p}]" if isinstance(p, int) else f".{_printable(str(p))}"
+                   for p in loc).lstrip(".")
 
 
 def _num(v: Any) -> str:
@@ -562,6 +571,8 @@ def _got(v: Any) -> str:
         return "true" if v else "false"
     if isinstance(v, dict):
         return "a table"
+    if isinstance(v, (datetime.date, datetime.time)):  # TOML dates and times, as written
+        return v.isoformat()
     return _clip(repr(v))
 
 
