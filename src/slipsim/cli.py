@@ -116,7 +116,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 
 # ----------------------------------------------------------------------------
-# analyze, study (slipsim.analysis, slipsim.studies)
+# analyze, study, sweep (slipsim.analysis, slipsim.studies, slipsim.sweep)
 
 
 def _add_analyze_arguments(p: argparse.ArgumentParser) -> None:
@@ -141,6 +141,18 @@ def _cmd_study(args: argparse.Namespace) -> int:
     from slipsim.studies.cli import run as run_study
 
     return run_study(args)
+
+
+def _add_sweep_arguments(p: argparse.ArgumentParser) -> None:
+    from slipsim.sweep.cli import add_arguments
+
+    add_arguments(p)
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from slipsim.sweep.cli import run as run_sweep
+
+    return run_sweep(args)
 
 
 # ----------------------------------------------------------------------------
@@ -175,6 +187,8 @@ COMMANDS: dict[str, Command] = {
     "study": Command("reproduce a study of the thesis (steady: chapter 8, onset: chapter 9) or "
                      "ask chapter 8's questions on other bases (interfaces)",
                      _add_study_arguments, _cmd_study),
+    "sweep": Command("run the members of a sweep file (docs/sweeps.md), resumable, on local "
+                     "cores or a Dask cluster", _add_sweep_arguments, _cmd_sweep),
     "export-vtk": Command("write the snapshots as a ParaView time series (RUN/vtk/slider.pvd)",
                           *_viz("export_vtk")),
     "plot": Command("draw the figures of a run into RUN/figures", *_viz("plot")),

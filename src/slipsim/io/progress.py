@@ -1,4 +1,5 @@
-"""Progress display: ``Progress`` for runs (step, simulated time, speed, ETA), ``Count``
+"""Progress display: ``Progress`` for runs (step, simulated time, speed, ETA), ``Members`` for
+the members of a sweep (done, running, failed, pending, ETA), ``Count``
 for work over a known number of items (files exported, frames drawn).
 
 On a terminal one line is redrawn in place; otherwise (logs, CI) a plain line is
@@ -78,3 +79,15 @@ class Count(_Line):
         pct = 100.0 * done / self.total if self.total else 100.0
         self._show(f"{self.what} {done:>{len(str(self.total))}}/{self.total} ({pct:5.1f}%)  "
                    f"ETA {_duration(eta)}")
+
+
+class Members(_Line):
+    """Progress of a sweep: ``members(done=, running=, failed=, pending=, eta_s=)``."""
+
+    def __call__(self, *, done: int, running: int, failed: int, pending: int, eta_s: float,
+                 force: bool = False) -> None:
+        total = done + running + failed + pending
+        if not self._due(force or not (running or pending)):
+            return
+        self._show(f"members {done:>{len(str(total))}}/{total} done, {running} running, "
+                   f"{failed} failed, {pending} pending  ETA {_duration(eta_s)}")

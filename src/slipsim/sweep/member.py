@@ -1,0 +1,156 @@
+"""Run one member of a sweep in its directory: the function a worker process imports.
+
+``run_member(directory, config)`` takes the member's lock, then: a ``done`` mark → nothing
+to do; a checkpoint → resume it; a ``run.h5`` without one → run again from the start; else
+run.  It then writes ``summary.json`` (``analyze`` of the run), ``status.json`` and the
+``done`` mark last, each atomically.  A failure is recorded in ``status.json`` (message,
+exit code) and returned, never raised, so the other members go on; only a stop asked for
+(Ctrl-C, SIGTERM) propagates, leaving the member to be resumed.
+"""
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import os
+import signal
+import sys
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+__all__ = ["MemberResult", "run_member", "read_status", "worker_setup", "DONE", "STATUS", "SUMMARY"]
+
+DONE, STATUS, SUMMARY, LOCK = "done", "status.json", "summary.json", "lock"
+
+
+@dataclass(frozen=True)
+class MemberResult:
+    """What became of a member: ``status`` "done", "failed" or "pending" (stopped before the
+    end: resume it), the error's one-line ``message`` and ``exit_code``, and the wall time."""
+
+    status: str
+    message: str | None = None
+    exit_code: int | None = None
+    wall_s: float = 0.0
+
+
+def worker_setup() -> None:
+    """Prepare a worker process before slipsim's kernels are imported: one Numba thread, and
+    on Linux SIGTERM when the parent (the sweep's driver) dies, so that no orphan keeps
+    running a member (a run stopped so leaves its data and checkpoints to resume)."""
+    os.environ["NUMBA_NUM_THREADS"] = "1"
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        PR_SET_PDEATHSIG = 1
+        with contextlib.suppress(OSError, AttributeError):
+            ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
+@contextlib.contextmanager
+def _locked(directory: Path):
+    """Hold ``directory/lock`` exclusively (waiting for another process's run of it to end)."""
+    import fcntl
+
+    with open(directory / LOCK, "a") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
+def read_status(directory: str | os.PathLike) -> MemberResult | None:
+    """The recorded result of the member in ``directory``, None if it never finished."""
+    try:
+        return MemberResult(**json.loads((Path(directory) / STATUS).read_text(encoding="utf-8")))
+    except (OSError, ValueError, TypeError):
+        return None
+
+
+def _finite(value):
+    """``value`` with every non-finite float as None (JSON has no NaN)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(v) for v in value]
+    return value
+
+
+def _simulate(directory: Path, cfg) -> None:
+    from slipsim.runner import run
+
+    try:
+        from slipsim.runner import has_checkpoint, resume
+    except ImportError:  # until the ckpt branch lands
+        has_checkpoint = resume = None
+    if has_checkpoint is not None and has_checkpoint(directory):
+        resume(directory)
+    else:  # a run.h5 without a checkpoint starts again; the directory holds the lock file
+        run(cfg, directory, force=True)
+
+
+def _stops() -> tuple[type[BaseException], ...]:
+    """The errors of a stop asked for (Ctrl-C, SIGTERM): the member is resumed later."""
+    from slipsim.runner import Interrupted
+
+    try:
+        from slipsim.errors import Checkpointed
+    except ImportError:  # until the ckpt branch lands
+        return (KeyboardInterrupt, Interrupted)
+    return (KeyboardInterrupt, Interrupted, Checkpointed)
+
+
+def _finish(directory: Path, result: MemberResult) -> MemberResult:
+    from slipsim.io.files import write_text
+
+    write_text(directory / STATUS, json.dumps(asdict(result)))
+    if result.status == "done":
+        write_text(directory / DONE, "")
+    return result
+
+
+def run_member(directory: str | os.PathLike, config: dict, warm: bool = True) -> MemberResult:
+    """Run (or resume, or skip when done) the member of resolved configuration ``config``
+    (plain data, ``config_to_dict``) in ``directory``; see the module's docstring.
+    ``warm``: first warm this process's Numba cache for it (:mod:`slipsim.sweep.warmup`)."""
+    from slipsim.errors import SlipsimError
+    from slipsim.io.files import write_text
+
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    with _locked(directory):
+        if (directory / DONE).exists():
+            return read_status(directory) or MemberResult("done")
+        t0 = time.perf_counter()
+        stops = _stops()
+        try:
+            from slipsim.analysis.summary import analyze
+            from slipsim.io.reader import open_run
+            from slipsim.model.parameters import validate_config
+
+            cfg = validate_config(config)
+            if warm:
+                from slipsim.sweep.warmup import warm_cache
+
+                warm_cache([cfg])
+            for name in (STATUS, SUMMARY):  # an earlier attempt's
+                (directory / name).unlink(missing_ok=True)
+            _simulate(directory, cfg)
+            summary = _finite(analyze(open_run(directory)))
+            write_text(directory / SUMMARY, json.dumps(summary, allow_nan=False, indent=1))
+            result = MemberResult("done", wall_s=time.perf_counter() - t0)
+        except stops as exc:
+            return MemberResult("pending", str(exc) or "interrupted", getattr(exc, "exit_code", 130),
+                                time.perf_counter() - t0)
+        except SlipsimError as exc:
+            message = " ".join(str(exc).splitlines()) or type(exc).__name__
+            result = MemberResult("failed", message, exc.exit_code, time.perf_counter() - t0)
+        except Exception as exc:  # noqa: BLE001 - recorded; the other members go on
+            lines = str(exc).strip().splitlines()
+            message = f"{type(exc).__name__}: {lines[-1] if lines else ''}".rstrip(": ")
+            result = MemberResult("failed", message, 1, time.perf_counter() - t0)
+        return _finish(directory, result)
