@@ -26,9 +26,10 @@ ATTEMPTS = 3
 
 
 def _context():
-    # never fork: the driver has Numba (its threads) and maybe Dask loaded
-    methods = multiprocessing.get_all_start_methods()
-    return multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+    # spawn: never fork a driver that has Numba's threads (and maybe Dask) loaded, and never
+    # forkserver, whose workers are its children and keep it alive: they would not see
+    # their driver die (PR_SET_PDEATHSIG)
+    return multiprocessing.get_context("spawn")
 
 
 def _terminate(pool) -> None:
@@ -39,7 +40,7 @@ def _terminate(pool) -> None:
 
 
 def run_on_pool(tasks: Sequence[Task], workers: int, on_result: OnResult) -> None:
-    """Run ``tasks`` on ``workers`` local processes (one Numba thread each)."""
+    """Run ``tasks`` on ``workers`` local processes (spawned, one Numba thread each)."""
     from concurrent.futures import ProcessPoolExecutor, as_completed
     from concurrent.futures.process import BrokenProcessPool
 

@@ -1,0 +1,186 @@
+"""Running sweeps: the member runner, the pool and a Dask LocalCluster giving identical
+members, a killed driver rerun, an extended grid, failures (tiny members: 4×4×2, 300 steps)."""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+from slipsim.cli import main
+from slipsim.sweep import make_member, member_directory, plan_sweep, run_member, run_sweep
+from slipsim.model.parameters import config_to_dict
+
+SRC = Path(__file__).resolve().parents[2] / "src"
+
+TINY = '''base = "{base}"
+seed = 3
+replicas = {replicas}
+[set]
+"slider.nx" = 4
+"slider.ny" = 4
+"slider.nz" = 2
+"run.steps" = {steps}
+"output.series_every" = 20
+"output.field_every" = 50
+"output.snapshot_every" = 100
+[grid]
+"damping.q" = {q}
+'''
+
+
+def tiny(tmp_path, name="s.toml", q="[0.05, 0.1, 0.2]", replicas=2, steps=300, base="thesis"):
+    path = tmp_path / name
+    path.write_text(TINY.format(q=q, replicas=replicas, steps=steps, base=base))
+    return path
+
+
+def datasets(path: Path) -> dict[str, bytes]:
+    """Every dataset of an HDF5 file, by name, as bytes."""
+    out = {}
+    with h5py.File(path, "r", swmr=True) as f:
+        f.visititems(lambda name, obj: out.__setitem__(name, np.asarray(obj[()]).tobytes())
+                     if isinstance(obj, h5py.Dataset) else None)
+    return out
+
+
+def summary(directory: Path) -> dict:
+    data = json.loads((directory / "summary.json").read_text())
+    data.pop("run")  # the run's path
+    return data
+
+
+def assert_same_members(a: Path, b: Path, ids) -> None:
+    for i in ids:
+        da, db = a / "members" / i, b / "members" / i
+        assert (da / "done").exists() and (db / "done").exists(), i
+        assert datasets(da / "run.h5") == datasets(db / "run.h5"), i
+        assert summary(da) == summary(db), i
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """An uninterrupted sweep of six members on the local pool."""
+    tmp = tmp_path_factory.mktemp("reference")
+    sweep = plan_sweep(tiny(tmp))
+    outcome = run_sweep(sweep, tmp / "out", workers=2, quiet=True)
+    assert outcome.exit_code == 0
+    return sweep, tmp / "out"
+
+
+def test_a_sweep_writes_each_member_and_a_manifest_of_them(reference):
+    sweep, out = reference
+    manifest = json.loads((out / "sweep.json").read_text())
+    assert [m["id"] for m in manifest["members"]] == [m.id for m in sweep.members]
+    assert {m["status"] for m in manifest["members"]} == {"done"}
+    assert manifest["swept"] == ["damping.q"] and manifest["seed"] == 3
+    for m in sweep.members:
+        d = member_directory(out, m)
+        status = json.loads((d / "status.json").read_text())
+        assert status["status"] == "done" and status["exit_code"] is None and status["wall_s"] > 0
+        assert "mu_static" in json.loads((d / "summary.json").read_text())
+        assert (d / "config.toml").exists()
+        with h5py.File(d / "run.h5", "r", swmr=True) as f:
+            assert f["parameters"].attrs["seed"] == m.seed
+
+
+def test_pool_and_dask_local_cluster_give_bitwise_identical_members(reference, tmp_path):
+    sweep, out = reference
+    outcome = run_sweep(sweep, tmp_path / "dask", workers=2, dask_local=True, quiet=True)
+    assert outcome.exit_code == 0
+    assert_same_members(out, tmp_path / "dask", [m.id for m in sweep.members])
+
+
+def test_a_driver_killed_mid_sweep_and_rerun_equals_a_sweep_never_interrupted(reference, tmp_path):
+    psutil = pytest.importorskip("psutil")
+    sweep, out = reference
+    path = tiny(tmp_path)
+    dest = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "slipsim", "sweep", str(path), "--out", str(dest), "--workers", "2",
+           "--quiet"]
+    env = dict(os.environ, PYTHONPATH=str(SRC))
+    driver = subprocess.Popen(cmd, env=env)
+    deadline = time.monotonic() + 300
+    while not list(dest.glob("members/*/done")) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    workers = psutil.Process(driver.pid).children(recursive=True)
+    driver.send_signal(signal.SIGKILL)
+    driver.wait()
+    done_at_kill = len(list(dest.glob("members/*/done")))
+    assert 1 <= done_at_kill < len(sweep.members), "the driver was not killed mid-sweep"
+    _, alive = psutil.wait_procs(workers, timeout=30)
+    assert not alive, "workers outlived their driver"
+    assert subprocess.run(cmd, env=env, timeout=600).returncode == 0
+    assert_same_members(out, dest, [m.id for m in sweep.members])
+
+
+def test_extending_a_grid_runs_only_the_new_points(tmp_path):
+    first = plan_sweep(tiny(tmp_path, "a.toml", q="[0.1]", replicas=1, steps=200))
+    run_sweep(first, tmp_path / "out", workers=1, quiet=True)
+    old = member_directory(tmp_path / "out", first.members[0]) / "run.h5"
+    stamp = old.stat().st_mtime_ns
+    larger = plan_sweep(tiny(tmp_path, "b.toml", q="[0.1, 0.2]", replicas=1, steps=200))
+    outcome = run_sweep(larger, tmp_path / "out", workers=1, quiet=True)
+    assert outcome.exit_code == 0 and old.stat().st_mtime_ns == stamp
+    assert [r.wall_s > 0 for r in outcome.results.values()] == [True, True]  # the old one's from its status
+    assert sorted(p.name for p in (tmp_path / "out" / "members").iterdir()) == \
+        sorted(m.id for m in larger.members)
+
+
+def test_a_failed_member_is_recorded_with_its_message_and_the_others_finish(tmp_path, capsys):
+    path = tmp_path / "s.toml"
+    path.write_text(TINY.format(base="thesis", replicas=1, steps=200, q="[0.1]").replace(
+        "[grid]", '"integrator.allow_unstable" = true\n[grid]\n"integrator.dt" = [1e-7, 1e-3]'))
+    assert main(["sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "2",
+                 "--quiet"]) == 4
+    err = capsys.readouterr().err
+    manifest = json.loads((tmp_path / "out" / "sweep.json").read_text())
+    by_dt = {m["point"]["integrator.dt"]: m for m in manifest["members"]}
+    assert by_dt[1e-7]["status"] == "done" and by_dt[1e-3]["status"] == "failed"
+    assert by_dt[1e-3]["exit_code"] == 3 and "blew up" in by_dt[1e-3]["message"]
+    failed = tmp_path / "out" / "members" / by_dt[1e-3]["id"]
+    assert not (failed / "done").exists()
+    assert json.loads((failed / "status.json").read_text())["status"] == "failed"
+    assert f"failed {by_dt[1e-3]['id']} (integrator.dt=0.001, damping.q=0.1, replica 0)" in err
+
+
+def test_the_member_runner_skips_a_done_member_and_restarts_a_run_left_without_checkpoint(tmp_path):
+    m = make_member("thesis", ["slider.nx=4", "slider.ny=4", "slider.nz=2", "run.steps=200",
+                               "output.series_every=20"])
+    d = tmp_path / m.id
+    assert run_member(d, config_to_dict(m.config)).status == "done"
+    first = datasets(d / "run.h5")
+    stamp = (d / "run.h5").stat().st_mtime_ns
+    assert run_member(d, config_to_dict(m.config)).status == "done"
+    assert (d / "run.h5").stat().st_mtime_ns == stamp
+    for name in ("done", "status.json", "summary.json"):  # as if killed before the end
+        (d / name).unlink()
+    assert run_member(d, config_to_dict(m.config)).status == "done"
+    assert (d / "run.h5").stat().st_mtime_ns != stamp and datasets(d / "run.h5") == first
+
+
+def test_a_second_runner_of_one_member_waits_for_the_first_to_release_its_lock(tmp_path):
+    import fcntl
+
+    m = make_member("thesis", ["slider.nx=4", "slider.ny=4", "slider.nz=2", "run.steps=50",
+                               "output.series_every=5"])
+    d = tmp_path / m.id
+    d.mkdir()
+    results = []
+    with open(d / "lock", "a") as held:
+        fcntl.flock(held, fcntl.LOCK_EX)
+        t = threading.Thread(target=lambda: results.append(run_member(d, config_to_dict(m.config))))
+        t.start()
+        time.sleep(1.0)
+        assert t.is_alive() and not (d / "run.h5").exists()
+        fcntl.flock(held, fcntl.LOCK_UN)
+    t.join(120)
+    assert results[0].status == "done"
