@@ -158,3 +158,26 @@ def test_manifest_fields_of_a_planned_member_are_plain_json(tmp_path):
     assert first["overrides"] == ["slider.nx=4", "run.steps=50", "damping.q=0.1",
                                   "load.gravity=5000.0", "piston.velocity=0.05"]
     assert first["status"] == "pending" and first["point"]["damping.q"] == 0.1
+
+
+def test_a_sub_action_of_sweep_gets_the_arguments_after_its_name(tmp_path, monkeypatch):
+    from slipsim.sweep import cli
+
+    seen = []
+
+    def add(p):
+        p.add_argument("directory")
+        p.add_argument("--out")
+
+    monkeypatch.setitem(cli.ACTIONS, "act", cli.Action("an action", add,
+                                                       lambda a: seen.append(a) or 0))
+    assert main(["sweep", "act", "D", "--out", "F"]) == 0
+    assert (seen[0].directory, seen[0].out) == ("D", "F")
+
+
+def test_sweep_options_may_come_before_the_sweep_file(tmp_path, capsys):
+    assert main(["sweep", "--workers", "0", str(sweep_file(tmp_path)), "--out",
+                 str(tmp_path / "o")]) == 2
+    assert capsys.readouterr().err.strip() == "slipsim: error: --workers: must be ≥ 1 (got 0)"
+    assert main(["sweep", "--help"]) == 0
+    assert "--scheduler ADDRESS" in capsys.readouterr().out

@@ -184,3 +184,36 @@ def test_a_second_runner_of_one_member_waits_for_the_first_to_release_its_lock(t
         fcntl.flock(held, fcntl.LOCK_UN)
     t.join(120)
     assert results[0].status == "done"
+
+
+def test_the_cache_warm_up_runs_once_per_process_and_kind_and_waits_for_the_cache_lock(tmp_path):
+    import fcntl
+
+    from slipsim.sweep import warmup
+
+    cfg = make_member("thesis", ["slider.nx=4", "slider.ny=4", "slider.nz=2",
+                                 "contact.law=oslo"]).config
+    warmup._WARMED.discard(warmup._key(cfg))
+    done = []
+    with open(warmup.cache_directory() / "slipsim-warmup.lock", "a") as held:
+        fcntl.flock(held, fcntl.LOCK_EX)
+        t = threading.Thread(target=lambda: done.append(warmup.warm_cache([cfg, cfg])))
+        t.start()
+        time.sleep(1.0)
+        assert t.is_alive() and not done, "the warm-up did not wait for the cache lock"
+        fcntl.flock(held, fcntl.LOCK_UN)
+    t.join(300)
+    assert done == [1]
+    assert warmup.warm_cache([cfg]) == 0
+
+
+def test_the_progress_line_counts_the_members_and_the_summary_ends_the_sweep(tmp_path):
+    import io
+
+    stream = io.StringIO()
+    sweep = plan_sweep(tiny(tmp_path, q="[0.1, 0.2]", replicas=1, steps=200))
+    run_sweep(sweep, tmp_path / "out", workers=1, stream=stream)
+    lines = stream.getvalue().splitlines()
+    assert lines[0] == "members 0/2 done, 1 running, 0 failed, 1 pending  ETA ?"
+    assert lines[-2].startswith("members 2/2 done, 0 running, 0 failed, 0 pending  ETA 0:00")
+    assert lines[-1].startswith("sweep: 2/2 members done, 0 failed, in ")
