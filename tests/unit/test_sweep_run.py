@@ -122,6 +122,28 @@ def test_a_driver_killed_mid_sweep_and_rerun_equals_a_sweep_never_interrupted(re
     assert_same_members(out, dest, [m.id for m in sweep.members])
 
 
+def test_sigterm_to_the_driver_stops_its_workers_with_exit_130_and_a_rerun_finishes(tmp_path):
+    psutil = pytest.importorskip("psutil")
+    path = tiny(tmp_path)
+    cmd = [sys.executable, "-m", "slipsim", "sweep", str(path), "--out", str(tmp_path / "o"),
+           "--workers", "2", "--quiet"]
+    env = dict(os.environ, PYTHONPATH=str(SRC))
+    driver = subprocess.Popen(cmd, env=env, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 300
+    while not list(tmp_path.glob("o/members/*/done")) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    workers = psutil.Process(driver.pid).children(recursive=True)
+    driver.send_signal(signal.SIGTERM)
+    assert driver.wait(60) == 130 and "slipsim: interrupted" in driver.stderr.read()
+    _, alive = psutil.wait_procs(workers, timeout=30)
+    assert not alive
+    manifest = json.loads((tmp_path / "o" / "sweep.json").read_text())
+    assert 1 <= sum(m["status"] == "done" for m in manifest["members"]) < 6
+    assert subprocess.run(cmd, env=env, timeout=600).returncode == 0
+    manifest = json.loads((tmp_path / "o" / "sweep.json").read_text())
+    assert {m["status"] for m in manifest["members"]} == {"done"}
+
+
 def test_extending_a_grid_runs_only_the_new_points(tmp_path):
     first = plan_sweep(tiny(tmp_path, "a.toml", q="[0.1]", replicas=1, steps=200))
     run_sweep(first, tmp_path / "out", workers=1, quiet=True)
