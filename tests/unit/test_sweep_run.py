@@ -239,3 +239,32 @@ def test_the_progress_line_counts_the_members_and_the_summary_ends_the_sweep(tmp
     assert lines[0] == "members 0/2 done, 1 running, 0 failed, 1 pending  ETA ?"
     assert lines[-2].startswith("members 2/2 done, 0 running, 0 failed, 0 pending  ETA 0:00")
     assert lines[-1].startswith("sweep: 2/2 members done, 0 failed, in ")
+
+
+PARENT = """
+import multiprocessing, sys, time
+from concurrent.futures import ProcessPoolExecutor
+from slipsim._jit import available_threads
+from slipsim.sweep.member import worker_setup
+pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"), initializer=worker_setup)
+print(pool.submit(available_threads).result(), flush=True)
+pool.submit(time.sleep, 600)
+time.sleep(600)
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
+def test_a_pool_worker_has_one_numba_thread_and_dies_with_its_driver(tmp_path):
+    psutil = pytest.importorskip("psutil")
+    env = dict(os.environ, PYTHONPATH=str(SRC))
+    parent = subprocess.Popen([sys.executable, "-c", PARENT], env=env, stdout=subprocess.PIPE,
+                              text=True)
+    assert parent.stdout.readline().strip() == "1"
+    time.sleep(0.5)  # the sleep reaches the worker
+    children = psutil.Process(parent.pid).children(recursive=True)
+    worker = [c for c in children if "spawn_main" in " ".join(c.cmdline())]
+    assert len(worker) == 1
+    parent.kill()
+    parent.wait()
+    _, alive = psutil.wait_procs(worker, timeout=10)
+    assert not alive, "the worker outlived its driver"
