@@ -158,9 +158,10 @@ def test_extending_a_grid_runs_only_the_new_points(tmp_path):
 
 
 def test_a_failed_member_is_recorded_with_its_message_and_the_others_finish(tmp_path, capsys):
+    # the member that blows up comes first: the driver's cache warm-up runs it too
     path = tmp_path / "s.toml"
     path.write_text(TINY.format(base="thesis", replicas=1, steps=200, q="[0.1]").replace(
-        "[grid]", '"integrator.allow_unstable" = true\n[grid]\n"integrator.dt" = [1e-7, 1e-3]'))
+        "[grid]", '"integrator.allow_unstable" = true\n[grid]\n"integrator.dt" = [1e-3, 1e-7]'))
     assert main(["sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "2",
                  "--quiet"]) == 4
     err = capsys.readouterr().err

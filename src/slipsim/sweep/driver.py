@@ -138,7 +138,7 @@ def run_sweep(sweep: Sweep, out: str | os.PathLike, *, workers: int | None = Non
 
     if workers is not None and workers < 1:
         raise ConfigError(f"--workers: must be ≥ 1 (got {workers})")
-    if sum(x is not None and x is not False for x in (scheduler, dask_local or None, client)) > 1:
+    if (scheduler is not None) + bool(dask_local) + (client is not None) > 1:
         raise ConfigError("--scheduler, --dask (or client): give at most one of them")
     stream = stream or sys.stderr
     out = Path(out)

@@ -56,6 +56,7 @@ def _two_steps(cfg):
 def warm_cache(configs: Iterable) -> int:
     """Build the kernels ``configs`` (SimulationConfigs) need, once per process and key;
     returns how many warm-ups ran."""
+    from slipsim.errors import SlipsimError
     from slipsim.runner import run
 
     todo = {}
@@ -67,6 +68,9 @@ def warm_cache(configs: Iterable) -> int:
     with _cache_lock():
         for key, cfg in todo.items():
             with tempfile.TemporaryDirectory(prefix="slipsim-warmup-") as tmp:
-                run(_two_steps(cfg), Path(tmp) / "run")
+                # a member that blows up at once has compiled the kernels all the same; its
+                # own run records the failure
+                with contextlib.suppress(SlipsimError):
+                    run(_two_steps(cfg), Path(tmp) / "run")
             _WARMED.add(key)
     return len(todo)
