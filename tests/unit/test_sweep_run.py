@@ -138,7 +138,9 @@ def test_sigterm_to_the_driver_stops_its_workers_with_exit_130_and_a_rerun_finis
     _, alive = psutil.wait_procs(workers, timeout=30)
     assert not alive
     manifest = json.loads((tmp_path / "o" / "sweep.json").read_text())
-    assert 1 <= sum(m["status"] == "done" for m in manifest["members"]) < 6
+    done = {p.parent.name for p in tmp_path.glob("o/members/*/done")}
+    assert 1 <= len(done) < 6
+    assert {m["id"] for m in manifest["members"] if m["status"] == "done"} == done
     assert subprocess.run(cmd, env=env, timeout=600).returncode == 0
     manifest = json.loads((tmp_path / "o" / "sweep.json").read_text())
     assert {m["status"] for m in manifest["members"]} == {"done"}

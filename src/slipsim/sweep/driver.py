@@ -75,13 +75,16 @@ class _Tracker:
 
     def __init__(self, sweep: Sweep, out: Path, slots: int, progress):
         self.sweep, self.out, self.slots, self.progress = sweep, out, slots, progress
-        self.results: dict[str, MemberResult] = {}
-        for m in sweep.members:
-            where = member_directory(out, m)
-            done = (where / DONE).exists()
-            self.results[m.id] = ((read_status(where) or MemberResult("done")) if done
-                                  else MemberResult("pending"))
+        self.results = {m.id: MemberResult("pending") for m in sweep.members}
+        self.refresh()
         self.walls: list[float] = []  # of the members finished by this driver
+
+    def refresh(self) -> None:
+        """The members marked done on disk (by an earlier driver, or just before a stop)."""
+        for m in self.sweep.members:
+            where = member_directory(self.out, m)
+            if self.results[m.id].status == "pending" and (where / DONE).exists():
+                self.results[m.id] = read_status(where) or MemberResult("done")
 
     def write(self) -> None:
         from slipsim.io.files import write_text
@@ -170,6 +173,7 @@ def run_sweep(sweep: Sweep, out: str | os.PathLike, *, workers: int | None = Non
                         if cluster is not None:
                             cluster.close()
         finally:
+            tracker.refresh()
             tracker.write()
             if tracker.progress is not None:
                 tracker.progress.close()

@@ -53,7 +53,7 @@ class Member:
     label: str | None = None
     point: dict[str, Any] = field(default_factory=dict)
     replica: int = 0
-    seed: int | None = None
+    seed: int = 0
 
 
 @dataclass(frozen=True)
@@ -83,7 +83,7 @@ def make_member(base: str | Path, overrides: Sequence[str] = (), label: str | No
     extra = ([f"seed={seed}"] if seed is not None else []) + ["integrator.threads=1"]
     cfg = load_config(base, [*overrides, *extra])
     return Member(member_id(cfg), str(base), tuple(overrides), cfg, label, dict(point or {}),
-                  replica, cfg.seed if seed is None else seed)
+                  replica, cfg.seed)
 
 
 def replica_seed(seed: int, replica: int) -> int:
