@@ -181,3 +181,11 @@ def test_sweep_options_may_come_before_the_sweep_file(tmp_path, capsys):
     assert capsys.readouterr().err.strip() == "slipsim: error: --workers: must be ≥ 1 (got 0)"
     assert main(["sweep", "--help"]) == 0
     assert "--scheduler ADDRESS" in capsys.readouterr().out
+
+
+def test_the_example_sweep_plans_its_twelve_members():
+    from pathlib import Path
+
+    s = plan_sweep(Path(__file__).resolve().parents[2] / "examples" / "sweep.toml")
+    assert len(s.members) == 12 and s.swept == ("damping.q", "load.gravity")
+    assert all(m.config.run.time == 0.1 for m in s.members)

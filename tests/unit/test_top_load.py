@@ -188,6 +188,8 @@ def test_presets_examples_and_bench_cases_pass_the_overcompression_rule():
 
     from slipsim.bench.cases import STANDARD_CASES, case_config
     for path in sorted((Path(__file__).resolve().parents[2] / "examples").glob("*.toml")):
+        if path.name == "sweep.toml":  # a sweep file, planned by test_sweep_plan.py
+            continue
         assert derive(load_config(path)).compression_peak < 0.5, path.name
     for case in STANDARD_CASES:
         assert derive(case_config(case)).compression_peak < 0.5
