@@ -1,9 +1,14 @@
 """Helpers shared by the test modules (``from helpers import ...``): small configurations
-built from the defaults plus overrides, an in-memory reporter, lattice wave speeds."""
+built from the defaults plus overrides, an in-memory reporter, lattice wave speeds, run files
+compared dataset by dataset."""
 from __future__ import annotations
 
 import math
+import os
+import signal
+from pathlib import Path
 
+import h5py
 import numpy as np
 
 from slipsim.model.parameters import load_config
@@ -72,3 +77,43 @@ def recorded_run(cfg, every=50):
     rec = Recorder(every=every, fields=True, positions=True)
     sim.run(reporters=[rec])
     return sim, rec
+
+
+def datasets(path: Path) -> dict:
+    """Every dataset of an HDF5 file (values) and every attribute, by path."""
+    found = {}
+    with h5py.File(path, "r", swmr=True) as f:
+        def visit(name, obj):
+            found.update({f"{name}@{k}": v for k, v in obj.attrs.items()})
+            if isinstance(obj, h5py.Dataset):
+                found[name] = obj[()]
+        f.visititems(visit)
+    return found
+
+
+def assert_same_file(a: Path, b: Path) -> None:
+    """Two HDF5 files hold the same datasets and attributes, bit for bit."""
+    da, db = datasets(a), datasets(b)
+    assert sorted(da) == sorted(db)
+    for name, value in da.items():
+        other = db[name]
+        assert np.shape(value) == np.shape(other), name
+        np.testing.assert_array_equal(value, other, err_msg=name)
+
+
+class StopAt:
+    """Reporter sending this process SIGINT (Ctrl-C) at the frame of ``step``: the run stops
+    at the next chunk boundary, wherever that falls."""
+
+    def __init__(self, step):
+        self.step = step
+
+    def next_step(self, step):
+        return self.step if step <= self.step else None
+
+    def report(self, frame, final=False):
+        if frame.step == self.step:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    def close(self):
+        pass

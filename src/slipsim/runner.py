@@ -211,7 +211,7 @@ def resume(out, *, progress=None, reporters=()) -> RunSummary:
     if found is None:
         raise ConfigError(f"--resume: {out} has no checkpoint"
                           + (f"; its run has finished (step {sim.derived.steps}), nothing to "
-                             "resume" if _finished(out, sim.derived.steps) else ""))
+                             "resume" if finished_run(out, sim.config) is not None else ""))
     path, meta, arrays = found
     for newer in checkpoint_files(out / CHECKPOINTS):
         if newer.name > path.name:   # damaged: set aside, never tried again
@@ -221,15 +221,21 @@ def resume(out, *, progress=None, reporters=()) -> RunSummary:
     return _simulate(sim, out, writer, [writer], reporters, progress)
 
 
-def _finished(out: Path, steps: int) -> bool:
-    """Whether the run file in ``out`` holds the final frame of ``steps`` (every schedule
-    records it)."""
+def finished_run(out, cfg):
+    """``open_run`` of the run in ``out`` when it was run with exactly the configuration
+    ``cfg`` and holds its final frame (every schedule records it); else None."""
     from .io.reader import open_run
+    from .model.derived import derive
+    from .model.parameters import config_to_dict
 
     try:
-        return int(open_run(out).series.step.values[-1]) == steps
+        old = open_run(out)
+        steps = old.series.step.values
     except Exception:  # noqa: BLE001 - no readable file: not finished
-        return False
+        return None
+    if old.config != json.loads(json.dumps(config_to_dict(cfg))):
+        return None
+    return old if steps.size and int(steps[-1]) == derive(cfg).steps else None
 
 
 def _simulate(sim, out: Path, writer, own, reporters, progress) -> RunSummary:

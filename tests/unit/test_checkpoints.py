@@ -8,10 +8,9 @@ import signal
 import time
 from pathlib import Path
 
-import h5py
 import numpy as np
 import pytest
-from helpers import make_config
+from helpers import StopAt, assert_same_file, datasets, make_config
 from test_cli_run import slipsim_process
 
 from slipsim import runner
@@ -33,45 +32,6 @@ OSLO = ("contact.law=oslo", "load.gravity=0", "load.normal_force=2000", "piston.
         "output.field_every_slipping=0")
 CASES = {"thesis-slipping": ("thesis", SLIPPING), "aging": ("thesis", AGING),
          "oslo": ("examples/oslo2d.toml", OSLO)}
-
-
-def datasets(path: Path) -> dict:
-    """Every dataset of an HDF5 file (values) and every attribute, by path."""
-    found = {}
-    with h5py.File(path, "r", swmr=True) as f:
-        def visit(name, obj):
-            found.update({f"{name}@{k}": v for k, v in obj.attrs.items()})
-            if isinstance(obj, h5py.Dataset):
-                found[name] = obj[()]
-        f.visititems(visit)
-    return found
-
-
-def assert_same_file(a: Path, b: Path) -> None:
-    da, db = datasets(a), datasets(b)
-    assert sorted(da) == sorted(db)
-    for name, value in da.items():
-        other = db[name]
-        assert np.shape(value) == np.shape(other), name
-        np.testing.assert_array_equal(value, other, err_msg=name)
-
-
-class StopAt:
-    """Reporter sending this process SIGINT (Ctrl-C) at the frame of ``step``: the run stops
-    at the next chunk boundary, wherever that falls."""
-
-    def __init__(self, step):
-        self.step = step
-
-    def next_step(self, step):
-        return self.step if step <= self.step else None
-
-    def report(self, frame, final=False):
-        if frame.step == self.step:
-            os.kill(os.getpid(), signal.SIGINT)
-
-    def close(self):
-        pass
 
 
 def stopped(cfg, out, at, resume=False) -> dict:

@@ -50,36 +50,16 @@ class Row:
     note: str
 
 
-def _finished(out: Path, cfg) -> object | None:
-    """open_run of ``out`` when it holds this configuration run to its last step."""
-    from slipsim.io.reader import open_run
-    from slipsim.model.derived import derive
-    from slipsim.model.parameters import config_to_dict
-
-    try:
-        old = open_run(out)
-    except (OSError, ValueError):
-        return None
-    steps = old.series.step.values
-    if (
-        old.config != json.loads(json.dumps(config_to_dict(cfg)))
-        or not steps.size
-        or steps[-1] != derive(cfg).steps
-    ):
-        return None
-    return old
-
-
 def simulate(preset: str, overrides: list[str], out: Path, *, force: bool, quiet: bool, label: str):
     """``open_run`` of ``preset`` with ``overrides`` run into ``out`` (reused when finished
     there already, unless ``force``), with a progress line unless ``quiet``."""
     from slipsim.io.progress import Progress
     from slipsim.io.reader import open_run
     from slipsim.model.parameters import load_config
-    from slipsim.runner import run
+    from slipsim.runner import finished_run, run
 
     cfg = load_config(preset, overrides)
-    old = None if force else _finished(out, cfg)
+    old = None if force else finished_run(out, cfg)
     if old is not None:
         print(f"{label}: reusing {out}", file=sys.stderr)
         return old
