@@ -1,9 +1,11 @@
 """What both studies share: run a preset, analyse it, compare with the thesis, write it down.
 
 A study writes into its output directory ``DIR``: ``DIR/run`` (the main run),
-``DIR/sensitivity/<label>`` (short runs with one parameter changed), ``DIR/study.json``
-(every number), ``DIR/table.md`` (slipsim beside the thesis, with notes) and its figures.
-A run whose directory already holds the same, finished configuration is reused.
+``DIR/sensitivity`` (a sweep, docs/sweeps.md: short runs with one parameter changed, each in
+``members/<id>``, named by its label in ``sweep.json``), ``DIR/study.json`` (every number),
+``DIR/table.md`` (slipsim beside the thesis, with notes) and its figures.  A run whose
+directory already holds the same, finished configuration is reused; one stopped with a
+checkpoint is resumed.
 """
 
 from __future__ import annotations
@@ -12,6 +14,8 @@ import json
 import sys
 from dataclasses import asdict, dataclass
 from pathlib import Path
+
+from slipsim.errors import ConfigError
 
 __all__ = [
     "CHOSEN",
@@ -52,25 +56,37 @@ class Row:
 
 def simulate(preset: str, overrides: list[str], out: Path, *, force: bool, quiet: bool, label: str):
     """``open_run`` of ``preset`` with ``overrides`` run into ``out`` (reused when finished
-    there already, unless ``force``), with a progress line unless ``quiet``."""
+    there already, unless ``force``; resumed from its checkpoint when it was stopped), with
+    a progress line unless ``quiet``."""
+    from slipsim.io.h5md import CONFIG_FILE
     from slipsim.io.progress import Progress
     from slipsim.io.reader import open_run
     from slipsim.model.parameters import load_config
-    from slipsim.runner import finished_run, run
+    from slipsim.runner import finished_run, has_checkpoint, resume, run
 
     cfg = load_config(preset, overrides)
     old = None if force else finished_run(out, cfg)
     if old is not None:
         print(f"{label}: reusing {out}", file=sys.stderr)
         return old
-    print(f"{label}: {preset} {' '.join(overrides)} -> {out}", file=sys.stderr)
-    run(cfg, out, force=True, progress=None if quiet else Progress())  # run() closes the progress line
+    progress = None if quiet else Progress()  # run() and resume() close the progress line
+    if not force and has_checkpoint(out) and load_config(out / CONFIG_FILE) == cfg:
+        print(f"{label}: resuming {out}", file=sys.stderr)
+        resume(out, progress=progress)
+    else:
+        print(f"{label}: {preset} {' '.join(overrides)} -> {out}", file=sys.stderr)
+        run(cfg, out, force=True, progress=progress)
     return open_run(out)
 
 
 def member_dir(out: Path, label: str) -> Path:
-    """Where :func:`sweep` runs the member ``label`` ("" is the baseline)."""
-    return out / (label or "baseline").replace("=", "_")
+    """Where :func:`sweep` into ``out`` ran the member ``label`` ("" is the baseline): its
+    directory under ``out/members``, found by its label in ``out/sweep.json``."""
+    manifest = json.loads((out / "sweep.json").read_text())
+    ids = [m["id"] for m in manifest["members"] if m["label"] == (label or "baseline")]
+    if not ids:
+        raise ConfigError(f"{out}: no member {label or 'baseline'!r} in its sweep.json")
+    return out / "members" / ids[0]
 
 
 def sweep(
@@ -86,29 +102,42 @@ def sweep(
     keep_stopped: bool = False,
 ) -> dict[str, dict]:
     """``measure(run)`` of short runs of ``preset`` with ``common`` overrides plus each variant's
-    (``{"": []}`` is the baseline), run into ``out/<label>``; the full ``analysis`` of each
-    is left out (the main run's is kept).  With ``keep_stopped`` a run that blows up is
-    measured on its data up to then, and its ``stopped`` entry says why (None otherwise)."""
-    from slipsim.errors import SimulationBlowUp
-    from slipsim.io.reader import open_run
+    (``{"": []}`` is the baseline), run as one sweep into ``out`` (``slipsim.sweep``: in
+    parallel on the local cores, finished members reused unless ``force``, stopped ones
+    resumed, ``out/sweep.json`` naming each member by its label); the full ``analysis`` of
+    each is left out (the main run's is kept).  With ``keep_stopped`` a run that blows up
+    is measured on its data up to then, and its ``stopped`` entry says why (None otherwise);
+    without, any member that failed raises its error."""
+    import shutil
 
+    from slipsim.errors import SimulationBlowUp, SlipsimError
+    from slipsim.io.reader import open_run
+    from slipsim.sweep import Sweep, make_member, member_directory, run_sweep
+
+    members = [make_member(preset, common + extra, label=label or "baseline")
+               for label, extra in variants.items()]
+    for i, m in enumerate(members, 1):
+        where = member_directory(out, m)
+        if force:
+            shutil.rmtree(where, ignore_errors=True)
+        elif (where / "done").exists():
+            print(f"{what} {i}/{len(members)} ({m.label}): reusing {where}", file=sys.stderr)
+    outcome = run_sweep(Sweep(tuple(members), base=preset), out, quiet=quiet)
     results = {}
-    for i, (label, extra) in enumerate(variants.items(), 1):
-        name = label or "baseline"
-        where = member_dir(out, label)
+    for m in members:
+        r = outcome.results[m.id]
         stopped = None
-        try:
-            run = simulate(preset, common + extra, where, force=force, quiet=quiet,
-                           label=f"{what} {i}/{len(variants)} ({name})")
-        except SimulationBlowUp as exc:
-            if not keep_stopped:
-                raise
-            stopped = str(exc)
-            print(f"{what} {name}: {stopped}; measured on the data up to then", file=sys.stderr)
-            run = open_run(where)
-        results[name] = {k: v for k, v in measure(run).items() if k != "analysis"}
+        if r.status != "done":
+            if not (keep_stopped and r.exit_code == SimulationBlowUp.exit_code):
+                error = SlipsimError(f"{what} {m.label}: {r.message}")
+                error.exit_code = r.exit_code or 1
+                raise error
+            stopped = r.message
+            print(f"{what} {m.label}: {stopped}; measured on the data up to then", file=sys.stderr)
+        results[m.label] = {k: v for k, v in measure(open_run(member_directory(out, m))).items()
+                            if k != "analysis"}
         if keep_stopped:
-            results[name]["stopped"] = stopped
+            results[m.label]["stopped"] = stopped
     return results
 
 
