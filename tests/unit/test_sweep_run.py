@@ -295,3 +295,35 @@ def test_a_pool_worker_has_one_numba_thread_and_dies_with_its_driver(tmp_path):
     parent.wait()
     _, alive = psutil.wait_procs(worker, timeout=10)
     assert not alive, "the worker outlived its driver"
+
+
+def test_a_pool_worker_killed_mid_member_resumes_it_to_the_member_never_interrupted(tmp_path):
+    psutil = pytest.importorskip("psutil")
+    from slipsim.sweep import Sweep
+
+    m = make_member("thesis", ["slider.nx=6", "slider.ny=4", "slider.nz=3", "run.steps=60000",
+                               "run.settle_time=0", "output.series_every=100",
+                               "output.field_every=2000", "output.checkpoint_every=5000"])
+    whole = tmp_path / "whole"
+    assert run_member(whole, config_to_dict(m.config)).status == "done"
+    d = member_directory(tmp_path / "out", m)
+    killed = []
+
+    def kill_the_worker_after_its_first_checkpoint():
+        deadline = time.monotonic() + 300
+        while not list(d.glob("checkpoints/step-*.ckpt")) and time.monotonic() < deadline:
+            time.sleep(0.01)
+        if not (d / "done").exists():
+            for child in psutil.Process().children(recursive=True):
+                if "spawn" in " ".join(child.cmdline()):
+                    child.kill()
+                    killed.append(child.pid)
+
+    killer = threading.Thread(target=kill_the_worker_after_its_first_checkpoint)
+    killer.start()
+    outcome = run_sweep(Sweep((m,), base="thesis"), tmp_path / "out", workers=1, quiet=True)
+    killer.join()
+    assert killed, "the member finished before its worker could be killed"
+    assert outcome.results[m.id].status == "done"
+    assert_same_file(d / "run.h5", whole / "run.h5")
+    assert summary(d) == summary(whole)
