@@ -188,4 +188,4 @@ def test_the_example_sweep_plans_its_twelve_members():
 
     s = plan_sweep(Path(__file__).resolve().parents[2] / "examples" / "sweep.toml")
     assert len(s.members) == 12 and s.swept == ("damping.q", "load.gravity")
-    assert all(m.config.run.time == 0.1 for m in s.members)
+    assert all(m.config.run.time == 1.0 for m in s.members)
