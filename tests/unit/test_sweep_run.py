@@ -327,3 +327,37 @@ def test_a_pool_worker_killed_mid_member_resumes_it_to_the_member_never_interrup
     assert outcome.results[m.id].status == "done"
     assert_same_file(d / "run.h5", whole / "run.h5")
     assert summary(d) == summary(whole)
+
+
+def test_workers_of_a_driver_killed_while_they_run_members_leave_and_the_rerun_resumes(tmp_path):
+    # the workers' parent-death SIGTERM lands inside their runs: each writes its checkpoint
+    # and leaves, takes no member queued for it, and the rerun resumes both
+    psutil = pytest.importorskip("psutil")
+    path = tmp_path / "long.toml"
+    path.write_text('base = "thesis"\nseed = 3\n[set]\n"run.steps" = 300000\n'
+                    '"output.series_every" = 100\n"output.field_every" = 1000\n'
+                    '"output.snapshot_every" = 100000\n"output.checkpoint_every" = 20000\n'
+                    '[grid]\n"damping.q" = [0.05, 0.1, 0.15, 0.2]\n')
+    cmd = [sys.executable, "-m", "slipsim", "sweep", str(path), "--out", str(tmp_path / "o"),
+           "--workers", "2", "--quiet"]
+    env = dict(os.environ, PYTHONPATH=str(SRC))
+
+    def checkpointed():
+        return {p.parents[1] for p in tmp_path.glob("o/members/*/checkpoints/step-*.ckpt")}
+
+    driver = subprocess.Popen(cmd, env=env)
+    deadline = time.monotonic() + 300
+    while len(checkpointed()) < 2 and time.monotonic() < deadline:  # both well into their runs
+        time.sleep(0.05)
+    workers = psutil.Process(driver.pid).children(recursive=True)
+    started = set(tmp_path.glob("o/members/*/run.h5"))
+    driver.send_signal(signal.SIGKILL)
+    driver.wait()
+    _, alive = psutil.wait_procs(workers, timeout=30)
+    assert not alive, "workers outlived their driver"
+    assert not list(tmp_path.glob("o/members/*/done")), "a member finished before the kill"
+    assert len(checkpointed()) == 2
+    assert set(tmp_path.glob("o/members/*/run.h5")) == started, "an orphan took a next member"
+    assert subprocess.run(cmd, env=env, timeout=600).returncode == 0
+    manifest = json.loads((tmp_path / "o" / "sweep.json").read_text())
+    assert {m["status"] for m in manifest["members"]} == {"done"}

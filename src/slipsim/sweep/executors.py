@@ -48,7 +48,7 @@ def run_on_pool(tasks: Sequence[Task], workers: int, on_result: OnResult) -> Non
     todo = list(tasks)
     while todo:
         pool = ProcessPoolExecutor(min(workers, len(todo)), mp_context=_context(),
-                                   initializer=worker_setup)
+                                   initializer=worker_setup, initargs=(os.getpid(),))
         try:
             futures = {pool.submit(run_member, d, c): (key, d, c) for key, d, c in todo}
             todo = []

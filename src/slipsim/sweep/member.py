@@ -35,10 +35,11 @@ class MemberResult:
     wall_s: float = 0.0
 
 
-def worker_setup() -> None:
+def worker_setup(parent: int | None = None) -> None:
     """Prepare a worker process before slipsim's kernels are imported: one Numba thread, and
-    on Linux SIGTERM when the parent (the sweep's driver) dies, so that no orphan keeps
-    running a member (a run stopped so leaves its data and checkpoints to resume)."""
+    on Linux SIGTERM when the parent (the sweep's driver, pid ``parent``) dies, so that no
+    orphan keeps running a member (a run stopped so leaves its data and checkpoints to
+    resume).  A worker whose driver died before the signal was set exits at once."""
     os.environ["NUMBA_NUM_THREADS"] = "1"
     if sys.platform.startswith("linux"):
         import ctypes
@@ -46,6 +47,8 @@ def worker_setup() -> None:
         PR_SET_PDEATHSIG = 1
         with contextlib.suppress(OSError, AttributeError):
             ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+    if parent is not None and os.getppid() != parent:  # prctl(2): the death came first
+        os._exit(0)
 
 
 @contextlib.contextmanager
