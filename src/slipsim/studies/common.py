@@ -82,8 +82,9 @@ def simulate(preset: str, overrides: list[str], out: Path, *, force: bool, quiet
 def member_dir(out: Path, label: str) -> Path:
     """Where :func:`sweep` into ``out`` ran the member ``label`` ("" is the baseline): its
     directory under ``out/members``, found by its label in ``out/sweep.json``."""
-    manifest = json.loads((out / "sweep.json").read_text())
-    ids = [m["id"] for m in manifest["members"] if m["label"] == (label or "baseline")]
+    from slipsim.sweep.results import manifest
+
+    ids = [m["id"] for m in manifest(out)["members"] if m.get("label") == (label or "baseline")]
     if not ids:
         raise ConfigError(f"{out}: no member {label or 'baseline'!r} in its sweep.json")
     return out / "members" / ids[0]
