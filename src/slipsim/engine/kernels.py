@@ -37,7 +37,7 @@ from ..interactions.contacts import (
 )
 from ..interactions.micro_junctions import site_update
 from ..interactions.piston import piston_force, wall_position, wall_speed
-from ..interactions.springs import spring_damper
+from ..interactions.springs import damper, spring
 from ..model.lattice import NN_HALF, NN_OFFSETS, NNN_HALF, NNN_OFFSETS
 
 ERR_NONFINITE = 1
@@ -102,10 +102,11 @@ Totals = namedtuple("Totals", "acc error")
 
 # Work arrays, rewritten every step (not state):
 
-#: Per particle: the piston's push (zero off the face), the damping power, and 1 where
-#: the particle left the domain or is not finite (int64: a narrower store, uint8 or bool,
-#: stops LLVM vectorising the particle loops, measured 2.5x slower).
-Work = namedtuple("Work", "push power invalid")
+#: Per particle: the piston's push (zero off the face), the damping power, 1 where the
+#: particle left the domain or is not finite (int64: a narrower store, uint8 or bool, stops
+#: LLVM vectorising the particle loops, measured 2.5x slower), and the springs' elastic
+#: force (3, n).
+Work = namedtuple("Work", "push power invalid elastic")
 
 #: Names of the per-junction state columns (``JunctionTable.columns``) of each contact law.
 JUNCTION_COLUMNS: dict[str, tuple[str, ...]] = {"thesis": (), "aging": ("age",), "oslo": ()}
@@ -121,78 +122,95 @@ ACC_PISTON_FX = 4      # piston force at the last step
 N_ACC = 5
 
 
+# The springs' elastic and damping parts are summed in loops of their own: together, the
+# 7 sums and 6 values of the particle held across its 18 bonds outgrow the 16 vector
+# registers, and the spills cost more than storing the elastic sum (docs/performance.md).
+# (unsigned neighbour indices: a signed one gets Numba's negative-index wraparound, a
+# select per lane that makes LLVM gather the neighbours instead of loading them
+# contiguously; selects, not products, for an absent neighbour, which may sit at distance
+# zero or infinity, and no branch, so that the loops over particles vectorise)
+
 @inlined_by_llvm
-def _bond(px, py, pz, ux, uy, uz, b, on, k, rest, eta, xi, yi, zi, vxi, vyi, vzi):
-    """One spring seen from particle i (neighbour slot b); zero when the neighbour is absent."""
-    # unsigned: a signed index gets Numba's negative-index wraparound, a select per lane
-    # that makes LLVM gather the neighbours instead of loading them contiguously
+def _spring_bond(px, py, pz, b, on, k, rest, xi, yi, zi):
+    """Elastic force of one spring on particle i (neighbour slot b); zero when it is absent."""
     b = np.uint64(b)
-    dvx = ux[b] - vxi
-    dvy = uy[b] - vyi
-    dvz = uz[b] - vzi
-    fx, fy, fz, gx, gy, gz = spring_damper(px[b] - xi, py[b] - yi, pz[b] - zi,
-                                           dvx, dvy, dvz, k, rest, eta)
-    w = 0.5 * eta * (dvx * dvx + dvy * dvy + dvz * dvz)
-    # selects, not products (an absent neighbour may sit at distance zero or infinity),
-    # and no branch, so that the loop over particles vectorises
+    fx, fy, fz = spring(px[b] - xi, py[b] - yi, pz[b] - zi, k, rest)
     present = on != 0
-    return (fx if present else 0.0, fy if present else 0.0, fz if present else 0.0,
-            gx if present else 0.0, gy if present else 0.0, gz if present else 0.0,
+    return fx if present else 0.0, fy if present else 0.0, fz if present else 0.0
+
+
+@inlined_by_llvm
+def _damper_bond(ux, uy, uz, b, on, eta, vxi, vyi, vzi):
+    """Damping force of one bond on particle i and its dissipation rate; zero when absent."""
+    b = np.uint64(b)
+    gx, gy, gz, w = damper(ux[b] - vxi, uy[b] - vyi, uz[b] - vzi, eta)
+    present = on != 0
+    return (gx if present else 0.0, gy if present else 0.0, gz if present else 0.0,
             w if present else 0.0)
 
 
 @law
-def _add(s, t):
-    return (s[0] + t[0], s[1] + t[1], s[2] + t[2], s[3] + t[3], s[4] + t[4], s[5] + t[5],
-            s[6] + t[6])
+def _add3(s, t):
+    return s[0] + t[0], s[1] + t[1], s[2] + t[2]
 
 
 @law
-def _lattice_force(px, py, pz, ux, uy, uz, a, m, lat):
-    """Sum of the 18 internal springs on the particle in slot ``a`` (neighbour mask ``m``).
+def _add4(s, t):
+    return s[0] + t[0], s[1] + t[1], s[2] + t[2], s[3] + t[3]
 
-    Returns (elastic x, y, z, damping x, y, z, dissipation rate Σ ½ η |Δv|²).  Written out
-    bond by bond so that the loop over particles around it vectorises.
-    """
+
+@law
+def _lattice_elastic(px, py, pz, a, m, lat):
+    """Elastic force of the 18 internal springs on the particle in slot ``a`` (neighbour
+    mask ``m``), written out bond by bond so that the loop around it vectorises."""
     u = np.uint64(a)
-    xi, yi, zi, vxi, vyi, vzi = px[u], py[u], pz[u], ux[u], uy[u], uz[u]
-    k1, k2, r1, r2, e1, e2 = lat.k1, lat.k2, lat.rest1, lat.rest2, lat.eta1, lat.eta2
-    s = _bond(px, py, pz, ux, uy, uz, a + lat.o0, m & 1, k1, r1, e1,
-              xi, yi, zi, vxi, vyi, vzi)
-    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o1, (m >> 1) & 1, k1, r1, e1,
-                      xi, yi, zi, vxi, vyi, vzi))
-    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o2, (m >> 2) & 1, k1, r1, e1,
-                      xi, yi, zi, vxi, vyi, vzi))
-    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o3, (m >> 3) & 1, k1, r1, e1,
-                      xi, yi, zi, vxi, vyi, vzi))
-    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o4, (m >> 4) & 1, k1, r1, e1,
-                      xi, yi, zi, vxi, vyi, vzi))
-    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o5, (m >> 5) & 1, k1, r1, e1,
-                      xi, yi, zi, vxi, vyi, vzi))
-    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o6, (m >> 6) & 1, k2, r2, e2,
-                      xi, yi, zi, vxi, vyi, vzi))
-    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o7, (m >> 7) & 1, k2, r2, e2,
-                      xi, yi, zi, vxi, vyi, vzi))
-    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o8, (m >> 8) & 1, k2, r2, e2,
-                      xi, yi, zi, vxi, vyi, vzi))
-    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o9, (m >> 9) & 1, k2, r2, e2,
-                      xi, yi, zi, vxi, vyi, vzi))
-    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o10, (m >> 10) & 1, k2, r2, e2,
-                      xi, yi, zi, vxi, vyi, vzi))
-    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o11, (m >> 11) & 1, k2, r2, e2,
-                      xi, yi, zi, vxi, vyi, vzi))
-    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o12, (m >> 12) & 1, k2, r2, e2,
-                      xi, yi, zi, vxi, vyi, vzi))
-    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o13, (m >> 13) & 1, k2, r2, e2,
-                      xi, yi, zi, vxi, vyi, vzi))
-    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o14, (m >> 14) & 1, k2, r2, e2,
-                      xi, yi, zi, vxi, vyi, vzi))
-    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o15, (m >> 15) & 1, k2, r2, e2,
-                      xi, yi, zi, vxi, vyi, vzi))
-    s = _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o16, (m >> 16) & 1, k2, r2, e2,
-                      xi, yi, zi, vxi, vyi, vzi))
-    return _add(s, _bond(px, py, pz, ux, uy, uz, a + lat.o17, (m >> 17) & 1, k2, r2, e2,
-                      xi, yi, zi, vxi, vyi, vzi))
+    xi, yi, zi = px[u], py[u], pz[u]
+    k1, k2, r1, r2 = lat.k1, lat.k2, lat.rest1, lat.rest2
+    s = _spring_bond(px, py, pz, a + lat.o0, m & 1, k1, r1, xi, yi, zi)
+    s = _add3(s, _spring_bond(px, py, pz, a + lat.o1, (m >> 1) & 1, k1, r1, xi, yi, zi))
+    s = _add3(s, _spring_bond(px, py, pz, a + lat.o2, (m >> 2) & 1, k1, r1, xi, yi, zi))
+    s = _add3(s, _spring_bond(px, py, pz, a + lat.o3, (m >> 3) & 1, k1, r1, xi, yi, zi))
+    s = _add3(s, _spring_bond(px, py, pz, a + lat.o4, (m >> 4) & 1, k1, r1, xi, yi, zi))
+    s = _add3(s, _spring_bond(px, py, pz, a + lat.o5, (m >> 5) & 1, k1, r1, xi, yi, zi))
+    s = _add3(s, _spring_bond(px, py, pz, a + lat.o6, (m >> 6) & 1, k2, r2, xi, yi, zi))
+    s = _add3(s, _spring_bond(px, py, pz, a + lat.o7, (m >> 7) & 1, k2, r2, xi, yi, zi))
+    s = _add3(s, _spring_bond(px, py, pz, a + lat.o8, (m >> 8) & 1, k2, r2, xi, yi, zi))
+    s = _add3(s, _spring_bond(px, py, pz, a + lat.o9, (m >> 9) & 1, k2, r2, xi, yi, zi))
+    s = _add3(s, _spring_bond(px, py, pz, a + lat.o10, (m >> 10) & 1, k2, r2, xi, yi, zi))
+    s = _add3(s, _spring_bond(px, py, pz, a + lat.o11, (m >> 11) & 1, k2, r2, xi, yi, zi))
+    s = _add3(s, _spring_bond(px, py, pz, a + lat.o12, (m >> 12) & 1, k2, r2, xi, yi, zi))
+    s = _add3(s, _spring_bond(px, py, pz, a + lat.o13, (m >> 13) & 1, k2, r2, xi, yi, zi))
+    s = _add3(s, _spring_bond(px, py, pz, a + lat.o14, (m >> 14) & 1, k2, r2, xi, yi, zi))
+    s = _add3(s, _spring_bond(px, py, pz, a + lat.o15, (m >> 15) & 1, k2, r2, xi, yi, zi))
+    s = _add3(s, _spring_bond(px, py, pz, a + lat.o16, (m >> 16) & 1, k2, r2, xi, yi, zi))
+    return _add3(s, _spring_bond(px, py, pz, a + lat.o17, (m >> 17) & 1, k2, r2, xi, yi, zi))
+
+
+@law
+def _lattice_damping(ux, uy, uz, a, m, lat):
+    """Damping force of the 18 internal bonds on the particle in slot ``a`` and its
+    dissipation rate Σ ½ η |Δv|², in the same order as ``_lattice_elastic``."""
+    u = np.uint64(a)
+    vxi, vyi, vzi = ux[u], uy[u], uz[u]
+    e1, e2 = lat.eta1, lat.eta2
+    s = _damper_bond(ux, uy, uz, a + lat.o0, m & 1, e1, vxi, vyi, vzi)
+    s = _add4(s, _damper_bond(ux, uy, uz, a + lat.o1, (m >> 1) & 1, e1, vxi, vyi, vzi))
+    s = _add4(s, _damper_bond(ux, uy, uz, a + lat.o2, (m >> 2) & 1, e1, vxi, vyi, vzi))
+    s = _add4(s, _damper_bond(ux, uy, uz, a + lat.o3, (m >> 3) & 1, e1, vxi, vyi, vzi))
+    s = _add4(s, _damper_bond(ux, uy, uz, a + lat.o4, (m >> 4) & 1, e1, vxi, vyi, vzi))
+    s = _add4(s, _damper_bond(ux, uy, uz, a + lat.o5, (m >> 5) & 1, e1, vxi, vyi, vzi))
+    s = _add4(s, _damper_bond(ux, uy, uz, a + lat.o6, (m >> 6) & 1, e2, vxi, vyi, vzi))
+    s = _add4(s, _damper_bond(ux, uy, uz, a + lat.o7, (m >> 7) & 1, e2, vxi, vyi, vzi))
+    s = _add4(s, _damper_bond(ux, uy, uz, a + lat.o8, (m >> 8) & 1, e2, vxi, vyi, vzi))
+    s = _add4(s, _damper_bond(ux, uy, uz, a + lat.o9, (m >> 9) & 1, e2, vxi, vyi, vzi))
+    s = _add4(s, _damper_bond(ux, uy, uz, a + lat.o10, (m >> 10) & 1, e2, vxi, vyi, vzi))
+    s = _add4(s, _damper_bond(ux, uy, uz, a + lat.o11, (m >> 11) & 1, e2, vxi, vyi, vzi))
+    s = _add4(s, _damper_bond(ux, uy, uz, a + lat.o12, (m >> 12) & 1, e2, vxi, vyi, vzi))
+    s = _add4(s, _damper_bond(ux, uy, uz, a + lat.o13, (m >> 13) & 1, e2, vxi, vyi, vzi))
+    s = _add4(s, _damper_bond(ux, uy, uz, a + lat.o14, (m >> 14) & 1, e2, vxi, vyi, vzi))
+    s = _add4(s, _damper_bond(ux, uy, uz, a + lat.o15, (m >> 15) & 1, e2, vxi, vyi, vzi))
+    s = _add4(s, _damper_bond(ux, uy, uz, a + lat.o16, (m >> 16) & 1, e2, vxi, vyi, vzi))
+    return _add4(s, _damper_bond(ux, uy, uz, a + lat.o17, (m >> 17) & 1, e2, vxi, vyi, vzi))
 
 
 @law
@@ -229,15 +247,17 @@ def _kick_drift(px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, a, fx, fy, fz, g
 
 
 @law
-def _bulk_particle(px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, i, pad, mask, springs, push,
-                   integ, box, f_down):
-    """Advance particle ``i`` above the bottom layer under its springs, the piston's push,
-    gravity and a downward force ``f_down``; returns (damping power, invalid) as _kick_drift."""
+def _bulk_particle(px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, i, pad, mask, springs,
+                   elastic, push, integ, box, f_down):
+    """Advance particle ``i`` above the bottom layer under its springs (the elastic part
+    already summed), the piston's push, gravity and a downward force ``f_down``; returns
+    (damping power, invalid) as _kick_drift."""
     a = pad + i
     u = np.uint64(i)
-    f = _lattice_force(px, py, pz, ux, uy, uz, a, mask[u], springs)
-    return _kick_drift(px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, a,
-                       f[0], f[1], f[2] - f_down, f[3], f[4], f[5], push[u], integ, box)
+    g = _lattice_damping(ux, uy, uz, a, mask[u], springs)
+    return _kick_drift(px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, a, elastic[0, u],
+                       elastic[1, u], elastic[2, u] - f_down, g[0], g[1], g[2], push[u], integ,
+                       box)
 
 
 @law
@@ -412,7 +432,7 @@ def advance(pos, vel, step0, nsteps, integrator, box, springs, piston, load, bas
     contact_force, contact_damping = contacts.force, contacts.damping
     contact_count, break_loss, contact_err = contacts.count, contacts.loss, contacts.err
     dissipation = contacts.dissipation
-    push, power, invalid = work.push, work.power, work.invalid
+    push, power, invalid, elastic = work.push, work.power, work.invalid, work.elastic
     acc, error = totals.acc, totals.error
     n = mask.shape[0]
     nb = contact_count.shape[0]
@@ -436,6 +456,14 @@ def advance(pos, vel, step0, nsteps, integrator, box, springs, piston, load, bas
             f = piston_force(px[pad + i], xw, piston.kw)
             push[i] = f
             fx_piston += f
+        # the springs' elastic forces on every particle, from x(t_s) (a loop of its own:
+        # see _spring_bond)
+        for i in prange(n):
+            u = np.uint64(i)
+            e = _lattice_elastic(px, py, pz, pad + i, mask[u], springs)
+            elastic[0, u] = e[0]
+            elastic[1, u] = e[1]
+            elastic[2, u] = e[2]
         # 2. junctions of the bottom layer, from x(t_s) (the law chosen once per step;
         #    ``micro is None`` is known when this compiles, so only the law used is built)
         if micro is None and base_on:
@@ -463,7 +491,7 @@ def advance(pos, vel, step0, nsteps, integrator, box, springs, piston, load, bas
             for i in prange(nb):
                 a = pad + i
                 u = np.uint64(i)
-                f = _lattice_force(px, py, pz, ux, uy, uz, a, mask[u], springs)
+                g = _lattice_damping(ux, uy, uz, a, mask[u], springs)
                 ua = np.uint64(a)
                 vzi = uz[ua]
                 ex, ey, ez, gz, cnt, loss = site_update(
@@ -475,35 +503,37 @@ def advance(pos, vel, step0, nsteps, integrator, box, springs, piston, load, bas
                 contact_force[2, u] = ez + gz
                 contact_count[u] = cnt
                 break_loss[u] = loss
-                dissipation[u] += (f[6] - gz * vzi) * dt + loss
+                dissipation[u] += (g[3] - gz * vzi) * dt + loss
                 power[u], invalid[u] = _kick_drift(
                     px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, a,
-                    f[0] + ex, f[1] + ey, f[2] + ez, f[3], f[4], f[5] + gz, push[u],
-                    integrator, box)
+                    elastic[0, u] + ex, elastic[1, u] + ey, elastic[2, u] + ez, g[0], g[1],
+                    g[2] + gz, push[u], integrator, box)
         else:
             for i in prange(nb):
                 a = pad + i
                 u = np.uint64(i)
-                f = _lattice_force(px, py, pz, ux, uy, uz, a, mask[u], springs)
+                g = _lattice_damping(ux, uy, uz, a, mask[u], springs)
                 ua = np.uint64(a)
                 vxi, vyi, vzi = ux[ua], uy[ua], uz[ua]
                 eta_b = contact_damping[u]
-                dissipation[u] += (f[6] + eta_b * (vxi * vxi + vyi * vyi + vzi * vzi)) * dt
+                dissipation[u] += (g[3] + eta_b * (vxi * vxi + vyi * vyi + vzi * vzi)) * dt
                 power[u], invalid[u] = _kick_drift(
                     px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, a,
-                    f[0] + contact_force[0, u], f[1] + contact_force[1, u],
-                    f[2] + contact_force[2, u], f[3] - eta_b * vxi, f[4] - eta_b * vyi,
-                    f[5] - eta_b * vzi, push[u], integrator, box)
+                    elastic[0, u] + contact_force[0, u], elastic[1, u] + contact_force[1, u],
+                    elastic[2, u] + contact_force[2, u], g[0] - eta_b * vxi,
+                    g[1] - eta_b * vyi, g[2] - eta_b * vzi, push[u], integrator, box)
         # 4. every other layer: those between, then the top one under the load (a loop of
         #    its own, not a select per particle: measured 5-10 % faster; x − 0.0 is x exactly)
         for i in prange(nb, top):
             u = np.uint64(i)
             power[u], invalid[u] = _bulk_particle(px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz,
-                                                  i, pad, mask, springs, push, integrator, box, 0.0)
+                                                  i, pad, mask, springs, elastic, push, integrator,
+                                                  box, 0.0)
         for i in prange(top, n):
             u = np.uint64(i)
             power[u], invalid[u] = _bulk_particle(px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz,
-                                                  i, pad, mask, springs, push, integrator, box, f_top)
+                                                  i, pad, mask, springs, elastic, push, integrator,
+                                                  box, f_top)
         # 5. sums in index order, and the checks
         damping_power = _ordered_sum(power, 0, n)
         loss = _ordered_sum(break_loss, 0, nb) if base_on else 0.0

@@ -254,5 +254,6 @@ def build_system(cfg, d, rng: np.random.Generator) -> System:
             count=np.zeros(nb, dtype=np.int64), loss=np.zeros(nb),
             err=np.zeros(nb, dtype=np.int64), dissipation=np.zeros(nb)),
         totals=Totals(acc=np.zeros(N_ACC), error=np.zeros(3, dtype=np.int64)),
-        work=Work(push=np.zeros(n), power=np.zeros(n), invalid=np.zeros(n, dtype=np.int64)),
+        work=Work(push=np.zeros(n), power=np.zeros(n), invalid=np.zeros(n, dtype=np.int64),
+                  elastic=np.zeros((3, n))),
     )

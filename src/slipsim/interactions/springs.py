@@ -13,10 +13,18 @@ from ..model.lattice import NN_HALF, NNN_HALF, SQRT2, pair_slices
 
 
 @law
-def spring_damper(dx, dy, dz, dvx, dvy, dvz, k, rest, eta):
-    """Force on i: elastic part (fx, fy, fz) and damping part (gx, gy, gz)."""
+def spring(dx, dy, dz, k, rest):
+    """Elastic force on i of the spring to the neighbour at ``d`` = (dx, dy, dz)."""
     s = k * (1.0 - rest / np.sqrt(dx * dx + dy * dy + dz * dz))
-    return s * dx, s * dy, s * dz, eta * dvx, eta * dvy, eta * dvz
+    return s * dx, s * dy, s * dz
+
+
+@law
+def damper(dvx, dvy, dvz, eta):
+    """Damping force on i of the bond whose far end moves at ``Δv`` relative to i, and its
+    half of the dissipation rate, ½ η |Δv|² (the other end counts the other half)."""
+    w = 0.5 * eta * (dvx * dvx + dvy * dvy + dvz * dvz)
+    return eta * dvx, eta * dvy, eta * dvz, w
 
 
 def forces_reference(pos, vel, i, j, k, rest, eta):
