@@ -37,7 +37,7 @@ from ..interactions.contacts import (
 )
 from ..interactions.micro_junctions import site_update
 from ..interactions.piston import piston_force, wall_position, wall_speed
-from ..interactions.springs import damper, spring
+from ..interactions.springs import damper, spring_tension
 from ..model.lattice import NN_HALF, NN_OFFSETS, NNN_HALF, NNN_OFFSETS
 
 ERR_NONFINITE = 1
@@ -127,26 +127,28 @@ N_ACC = 5
 # registers, and the spills cost more than storing the elastic sum (docs/performance.md).
 # (unsigned neighbour indices: a signed one gets Numba's negative-index wraparound, a
 # select per lane that makes LLVM gather the neighbours instead of loading them
-# contiguously; selects, not products, for an absent neighbour, which may sit at distance
-# zero or infinity, and no branch, so that the loops over particles vectorise)
+# contiguously; an absent neighbour's tension and damping coefficient are selected to zero,
+# a select per bond, not per component: its position and velocity are finite, the pads'
+# too, so the products are zero, while its tension may be infinite, at distance zero; no
+# branch, so that the loops over particles vectorise)
 
 @inlined_by_llvm
 def _spring_bond(px, py, pz, b, on, k, rest, xi, yi, zi):
     """Elastic force of one spring on particle i (neighbour slot b); zero when it is absent."""
     b = np.uint64(b)
-    fx, fy, fz = spring(px[b] - xi, py[b] - yi, pz[b] - zi, k, rest)
-    present = on != 0
-    return fx if present else 0.0, fy if present else 0.0, fz if present else 0.0
+    dx = px[b] - xi
+    dy = py[b] - yi
+    dz = pz[b] - zi
+    s = spring_tension(dx, dy, dz, k, rest)
+    s = s if on != 0 else 0.0
+    return s * dx, s * dy, s * dz
 
 
 @inlined_by_llvm
 def _damper_bond(ux, uy, uz, b, on, eta, vxi, vyi, vzi):
     """Damping force of one bond on particle i and its dissipation rate; zero when absent."""
     b = np.uint64(b)
-    gx, gy, gz, w = damper(ux[b] - vxi, uy[b] - vyi, uz[b] - vzi, eta)
-    present = on != 0
-    return (gx if present else 0.0, gy if present else 0.0, gz if present else 0.0,
-            w if present else 0.0)
+    return damper(ux[b] - vxi, uy[b] - vyi, uz[b] - vzi, eta if on != 0 else 0.0)
 
 
 @law

@@ -13,10 +13,10 @@ from ..model.lattice import NN_HALF, NNN_HALF, SQRT2, pair_slices
 
 
 @law
-def spring(dx, dy, dz, k, rest):
-    """Elastic force on i of the spring to the neighbour at ``d`` = (dx, dy, dz)."""
-    s = k * (1.0 - rest / np.sqrt(dx * dx + dy * dy + dz * dz))
-    return s * dx, s * dy, s * dz
+def spring_tension(dx, dy, dz, k, rest):
+    """The spring to the neighbour at ``d`` = (dx, dy, dz) pulls i with the force s d;
+    returns s = k (1 − eq/|d|)."""
+    return k * (1.0 - rest / np.sqrt(dx * dx + dy * dy + dz * dz))
 
 
 @law
