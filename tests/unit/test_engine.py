@@ -175,6 +175,22 @@ def test_one_and_two_threads_give_bitwise_identical_data():
     assert_identical(one, two)
 
 
+@pytest.mark.parametrize("overrides", [(), ("contact.law=oslo",), ("load.pressure=1e6",)],
+                         ids=["thesis", "oslo", "top load"])
+def test_tensions_stored_once_per_spring_give_the_run_of_tensions_computed_at_both_ends(
+        monkeypatch, overrides):
+    # the stored tension of a spring is read by its far end in place of its own: the same
+    # bits only if d's components merely change sign and every mask bit meets its partner
+    from slipsim.engine import system
+
+    sim, shared = run_arrays(*overrides)
+    assert sim.system.work.tension.shape[1] > 0
+    monkeypatch.setattr(system, "SHARED_TENSIONS_MAX", 0)
+    sim, at_both_ends = run_arrays(*overrides)
+    assert sim.system.work.tension.shape[1] == 0
+    assert_identical(shared, at_both_ends)
+
+
 def test_same_seed_gives_identical_data_and_another_seed_another_base():
     a_sim, a = run_arrays("seed=11")
     b_sim, b = run_arrays("seed=11")

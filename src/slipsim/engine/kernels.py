@@ -105,8 +105,9 @@ Totals = namedtuple("Totals", "acc error")
 #: Per particle: the piston's push (zero off the face), the damping power, 1 where the
 #: particle left the domain or is not finite (int64: a narrower store, uint8 or bool, stops
 #: LLVM vectorising the particle loops, measured 2.5x slower), and the springs' elastic
-#: force (3, n).
-Work = namedtuple("Work", "push power invalid elastic")
+#: force (3, n); per slot, the tensions of its 9 forward springs (9, pad + n + pad), or
+#: (9, 0) to compute each tension at both ends of its spring instead (engine/system.py).
+Work = namedtuple("Work", "push power invalid elastic tension")
 
 #: Names of the per-junction state columns (``JunctionTable.columns``) of each contact law.
 JUNCTION_COLUMNS: dict[str, tuple[str, ...]] = {"thesis": (), "aging": ("age",), "oslo": ()}
@@ -145,6 +146,25 @@ def _spring_bond(px, py, pz, b, on, k, rest, xi, yi, zi):
 
 
 @inlined_by_llvm
+def _forward_tension(px, py, pz, a, o, k, rest, xi, yi, zi):
+    """Tension of the spring from the particle in slot ``a`` to the one in slot a + o."""
+    b = np.uint64(a + o)
+    return spring_tension(px[b] - xi, py[b] - yi, pz[b] - zi, k, rest)
+
+
+@inlined_by_llvm
+def _shared_spring_bond(px, py, pz, tension, h, c, b, on, xi, yi, zi):
+    """``_spring_bond`` with the tension read from ``tension[h, c]``: the forward spring h of
+    slot c (i's own slot for a forward spring, the neighbour's, b, for a backward one).  The
+    tension is the same bit for bit from either end (the components of d only change sign),
+    so the force is too."""
+    b = np.uint64(b)
+    s = tension[h, np.uint64(c)]
+    s = s if on != 0 else 0.0
+    return s * (px[b] - xi), s * (py[b] - yi), s * (pz[b] - zi)
+
+
+@inlined_by_llvm
 def _damper_bond(ux, uy, uz, b, on, eta, vxi, vyi, vzi):
     """Damping force of one bond on particle i and its dissipation rate; zero when absent."""
     b = np.uint64(b)
@@ -159,6 +179,24 @@ def _add3(s, t):
 @law
 def _add4(s, t):
     return s[0] + t[0], s[1] + t[1], s[2] + t[2], s[3] + t[3]
+
+
+@law
+def _lattice_tensions(px, py, pz, tension, a, lat):
+    """The tensions of the 9 springs from the particle in slot ``a`` to its forward
+    neighbours (the other 9 are its neighbours' forward springs), into ``tension[:, a]``;
+    an absent neighbour's is never read."""
+    u = np.uint64(a)
+    xi, yi, zi = px[u], py[u], pz[u]
+    tension[0, u] = _forward_tension(px, py, pz, a, lat.o0, lat.k1, lat.rest1, xi, yi, zi)
+    tension[1, u] = _forward_tension(px, py, pz, a, lat.o2, lat.k1, lat.rest1, xi, yi, zi)
+    tension[2, u] = _forward_tension(px, py, pz, a, lat.o4, lat.k1, lat.rest1, xi, yi, zi)
+    tension[3, u] = _forward_tension(px, py, pz, a, lat.o6, lat.k2, lat.rest2, xi, yi, zi)
+    tension[4, u] = _forward_tension(px, py, pz, a, lat.o7, lat.k2, lat.rest2, xi, yi, zi)
+    tension[5, u] = _forward_tension(px, py, pz, a, lat.o10, lat.k2, lat.rest2, xi, yi, zi)
+    tension[6, u] = _forward_tension(px, py, pz, a, lat.o11, lat.k2, lat.rest2, xi, yi, zi)
+    tension[7, u] = _forward_tension(px, py, pz, a, lat.o14, lat.k2, lat.rest2, xi, yi, zi)
+    tension[8, u] = _forward_tension(px, py, pz, a, lat.o15, lat.k2, lat.rest2, xi, yi, zi)
 
 
 @law
@@ -186,6 +224,50 @@ def _lattice_elastic(px, py, pz, a, m, lat):
     s = _add3(s, _spring_bond(px, py, pz, a + lat.o15, (m >> 15) & 1, k2, r2, xi, yi, zi))
     s = _add3(s, _spring_bond(px, py, pz, a + lat.o16, (m >> 16) & 1, k2, r2, xi, yi, zi))
     return _add3(s, _spring_bond(px, py, pz, a + lat.o17, (m >> 17) & 1, k2, r2, xi, yi, zi))
+
+
+@law
+def _lattice_elastic_shared(px, py, pz, tension, a, m, lat):
+    """``_lattice_elastic`` from the tensions of ``_lattice_tensions``: forward spring h of
+    the mask's bit (0, 2, 4, 6, 7, 10, 11, 14, 15) is the backward one of bit (1, 3, 5,
+    9, 8, 13, 12, 17, 16), the same neighbour offset with the opposite sign."""
+    u = np.uint64(a)
+    xi, yi, zi = px[u], py[u], pz[u]
+    s = _shared_spring_bond(px, py, pz, tension, 0, a, a + lat.o0, m & 1, xi, yi, zi)
+    s = _add3(s, _shared_spring_bond(px, py, pz, tension, 0, a + lat.o1, a + lat.o1,
+                                     (m >> 1) & 1, xi, yi, zi))
+    s = _add3(s, _shared_spring_bond(px, py, pz, tension, 1, a, a + lat.o2,
+                                     (m >> 2) & 1, xi, yi, zi))
+    s = _add3(s, _shared_spring_bond(px, py, pz, tension, 1, a + lat.o3, a + lat.o3,
+                                     (m >> 3) & 1, xi, yi, zi))
+    s = _add3(s, _shared_spring_bond(px, py, pz, tension, 2, a, a + lat.o4,
+                                     (m >> 4) & 1, xi, yi, zi))
+    s = _add3(s, _shared_spring_bond(px, py, pz, tension, 2, a + lat.o5, a + lat.o5,
+                                     (m >> 5) & 1, xi, yi, zi))
+    s = _add3(s, _shared_spring_bond(px, py, pz, tension, 3, a, a + lat.o6,
+                                     (m >> 6) & 1, xi, yi, zi))
+    s = _add3(s, _shared_spring_bond(px, py, pz, tension, 4, a, a + lat.o7,
+                                     (m >> 7) & 1, xi, yi, zi))
+    s = _add3(s, _shared_spring_bond(px, py, pz, tension, 4, a + lat.o8, a + lat.o8,
+                                     (m >> 8) & 1, xi, yi, zi))
+    s = _add3(s, _shared_spring_bond(px, py, pz, tension, 3, a + lat.o9, a + lat.o9,
+                                     (m >> 9) & 1, xi, yi, zi))
+    s = _add3(s, _shared_spring_bond(px, py, pz, tension, 5, a, a + lat.o10,
+                                     (m >> 10) & 1, xi, yi, zi))
+    s = _add3(s, _shared_spring_bond(px, py, pz, tension, 6, a, a + lat.o11,
+                                     (m >> 11) & 1, xi, yi, zi))
+    s = _add3(s, _shared_spring_bond(px, py, pz, tension, 6, a + lat.o12, a + lat.o12,
+                                     (m >> 12) & 1, xi, yi, zi))
+    s = _add3(s, _shared_spring_bond(px, py, pz, tension, 5, a + lat.o13, a + lat.o13,
+                                     (m >> 13) & 1, xi, yi, zi))
+    s = _add3(s, _shared_spring_bond(px, py, pz, tension, 7, a, a + lat.o14,
+                                     (m >> 14) & 1, xi, yi, zi))
+    s = _add3(s, _shared_spring_bond(px, py, pz, tension, 8, a, a + lat.o15,
+                                     (m >> 15) & 1, xi, yi, zi))
+    s = _add3(s, _shared_spring_bond(px, py, pz, tension, 8, a + lat.o16, a + lat.o16,
+                                     (m >> 16) & 1, xi, yi, zi))
+    return _add3(s, _shared_spring_bond(px, py, pz, tension, 7, a + lat.o17, a + lat.o17,
+                                        (m >> 17) & 1, xi, yi, zi))
 
 
 @law
@@ -270,8 +352,9 @@ def _junctions(x, y, z, base, l0, kb, reach, f_critical, irreversible, aging, ag
     ``jl`` holds its junctions' base indices (−1 = free), ``columns[row]`` their
     per-junction state (one row per slot, moved with it; zero when formed; the whole
     table and a row index, not a view of the row: a view per particle and step costs a
-    few per cent of the step); ``broken`` the base particles it may never join again.  ``last`` = (x, y, z, ρ²) of the last search for new
-    junctions: every base particle it could join was then farther than l0 + ρ, so
+    few per cent of the step); ``broken`` the base particles it may never join again.
+    ``last`` = (x, y, z, ρ²) of the last search for new junctions: every base particle
+    it could join was then farther than l0 + ρ, so
     while it stays within ρ of that point and no junction breaks, no junction can form
     and the search is skipped (the result is the same as searching every step).
     With ``aging`` a junction's age (column AGE) grows by ``dt`` per step it holds, and
@@ -435,6 +518,8 @@ def advance(pos, vel, step0, nsteps, integrator, box, springs, piston, load, bas
     contact_count, break_loss, contact_err = contacts.count, contacts.loss, contacts.err
     dissipation = contacts.dissipation
     push, power, invalid, elastic = work.push, work.power, work.invalid, work.elastic
+    tension = work.tension
+    shared_tensions = tension.shape[1] > 0
     acc, error = totals.acc, totals.error
     n = mask.shape[0]
     nb = contact_count.shape[0]
@@ -460,12 +545,24 @@ def advance(pos, vel, step0, nsteps, integrator, box, springs, piston, load, bas
             fx_piston += f
         # the springs' elastic forces on every particle, from x(t_s) (a loop of its own:
         # see _spring_bond)
-        for i in prange(n):
-            u = np.uint64(i)
-            e = _lattice_elastic(px, py, pz, pad + i, mask[u], springs)
-            elastic[0, u] = e[0]
-            elastic[1, u] = e[1]
-            elastic[2, u] = e[2]
+        if shared_tensions:
+            # each spring's square root and division once, not from both ends (a pass of
+            # its own, so every tension is there before any particle reads it)
+            for i in prange(n):
+                _lattice_tensions(px, py, pz, tension, pad + i, springs)
+            for i in prange(n):
+                u = np.uint64(i)
+                e = _lattice_elastic_shared(px, py, pz, tension, pad + i, mask[u], springs)
+                elastic[0, u] = e[0]
+                elastic[1, u] = e[1]
+                elastic[2, u] = e[2]
+        else:
+            for i in prange(n):
+                u = np.uint64(i)
+                e = _lattice_elastic(px, py, pz, pad + i, mask[u], springs)
+                elastic[0, u] = e[0]
+                elastic[1, u] = e[1]
+                elastic[2, u] = e[2]
         # 2. junctions of the bottom layer, from x(t_s) (the law chosen once per step;
         #    ``micro is None`` is known when this compiles, so only the law used is built)
         if micro is None and base_on:

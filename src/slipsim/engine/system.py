@@ -50,6 +50,12 @@ KERNEL_INPUTS = tuple(inspect.signature(advance.py_func).parameters)[4:]
 #: Capacity of the table of junctions a broken irreversibly (per bottom particle).
 BROKEN_CAPACITY = 64
 
+#: Up to this many particles each spring's tension is computed once a step and stored
+#: (72 B a particle), not at both ends of the spring: 14 % less time a step at 40x40x16,
+#: equal at 100x100x40, slower from 10^6, where the stored tensions no longer stay in cache
+#: (docs/performance.md).  Either way the run is bitwise the same.
+SHARED_TENSIONS_MAX = 250_000
+
 
 def junction_capacity(adhesion: float, spacing: float = 1.0) -> int:
     """Junctions one bottom particle can hold: sites of a base grid of spacing s·l0 within
@@ -255,5 +261,5 @@ def build_system(cfg, d, rng: np.random.Generator) -> System:
             err=np.zeros(nb, dtype=np.int64), dissipation=np.zeros(nb)),
         totals=Totals(acc=np.zeros(N_ACC), error=np.zeros(3, dtype=np.int64)),
         work=Work(push=np.zeros(n), power=np.zeros(n), invalid=np.zeros(n, dtype=np.int64),
-                  elastic=np.zeros((3, n))),
+                  elastic=np.zeros((3, n)), tension=np.zeros((9, n + 2 * pad if n <= SHARED_TENSIONS_MAX else 0))),
     )
