@@ -51,10 +51,10 @@ KERNEL_INPUTS = tuple(inspect.signature(advance.py_func).parameters)[4:]
 BROKEN_CAPACITY = 64
 
 #: Up to this many particles each spring's tension is computed once a step and stored
-#: (72 B a particle), not at both ends of the spring: 14 % less time a step at 40x40x16,
-#: equal at 100x100x40, slower from 10^6, where the stored tensions no longer stay in cache
-#: (docs/performance.md).  Either way the run is bitwise the same.
-SHARED_TENSIONS_MAX = 250_000
+#: (72 B a particle), not at both ends of the spring: measured 1.16x as fast at 40x40x16,
+#: 1.03x at 100x100x40, 0.98x at 10^6 particles, where the tensions pass through memory
+#: rather than cache (docs/performance.md).  Either way the run is bitwise the same.
+SHARED_TENSIONS_MAX = 500_000
 
 
 def junction_capacity(adhesion: float, spacing: float = 1.0) -> int:
