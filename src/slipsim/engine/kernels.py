@@ -332,16 +332,15 @@ def _kick_drift(px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, a, fx, fy, fz, g
 
 @law
 def _bulk_particle(px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, i, pad, mask, springs,
-                   elastic, push, integ, box, f_down):
+                   elastic, push, integ, box):
     """Advance particle ``i`` above the bottom layer under its springs (the elastic part
-    already summed), the piston's push, gravity and a downward force ``f_down``; returns
-    (damping power, invalid) as _kick_drift."""
+    already summed, with any top load), the piston's push and gravity; returns (damping
+    power, invalid) as _kick_drift."""
     a = pad + i
     u = np.uint64(i)
     g = _lattice_damping(ux, uy, uz, a, mask[u], springs)
     return _kick_drift(px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, a, elastic[0, u],
-                       elastic[1, u], elastic[2, u] - f_down, g[0], g[1], g[2], push[u], integ,
-                       box)
+                       elastic[1, u], elastic[2, u], g[0], g[1], g[2], push[u], integ, box)
 
 
 @law
@@ -621,18 +620,15 @@ def advance(pos, vel, step0, nsteps, integrator, box, springs, piston, load, bas
                     elastic[0, u] + contact_force[0, u], elastic[1, u] + contact_force[1, u],
                     elastic[2, u] + contact_force[2, u], g[0] - eta_b * vxi,
                     g[1] - eta_b * vyi, g[2] - eta_b * vzi, push[u], integrator, box)
-        # 4. every other layer: those between, then the top one under the load (a loop of
-        #    its own, not a select per particle: measured 5-10 % faster; x − 0.0 is x exactly)
-        for i in prange(nb, top):
+        # 4. every other layer, the load on the top one taken off its elastic force first
+        #    (serially: one layer, and a parallel region fewer per step)
+        for i in range(top, n):
+            elastic[2, np.uint64(i)] -= f_top
+        for i in prange(nb, n):
             u = np.uint64(i)
             power[u], invalid[u] = _bulk_particle(px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz,
                                                   i, pad, mask, springs, elastic, push, integrator,
-                                                  box, 0.0)
-        for i in prange(top, n):
-            u = np.uint64(i)
-            power[u], invalid[u] = _bulk_particle(px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz,
-                                                  i, pad, mask, springs, elastic, push, integrator,
-                                                  box, f_top)
+                                                  box)
         # 5. sums in index order, and the checks
         damping_power = _ordered_sum(power, 0, n)
         loss = _ordered_sum(break_loss, 0, nb) if base_on else 0.0
