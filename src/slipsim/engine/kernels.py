@@ -106,8 +106,9 @@ Totals = namedtuple("Totals", "acc error")
 #: particle left the domain or is not finite (int64: a narrower store, uint8 or bool, stops
 #: LLVM vectorising the particle loops, measured 2.5x slower), and the springs' elastic
 #: force (3, n); per slot, the tensions of its 9 forward springs (9, pad + n + pad), or
-#: (9, 0) to compute each tension at both ends of its spring instead (engine/system.py).
-Work = namedtuple("Work", "push power invalid elastic tension")
+#: (9, 0) to compute each tension at both ends of its spring instead (engine/system.py);
+#: per bottom particle, the Oslo foundation's damping force (z).
+Work = namedtuple("Work", "push power invalid elastic tension site_damping")
 
 #: Names of the per-junction state columns (``JunctionTable.columns``) of each contact law.
 JUNCTION_COLUMNS: dict[str, tuple[str, ...]] = {"thesis": (), "aging": ("age",), "oslo": ()}
@@ -517,6 +518,7 @@ def advance(pos, vel, step0, nsteps, integrator, box, springs, piston, load, bas
     contact_count, break_loss, contact_err = contacts.count, contacts.loss, contacts.err
     dissipation = contacts.dissipation
     push, power, invalid, elastic = work.push, work.power, work.invalid, work.elastic
+    site_damping = work.site_damping
     tension = work.tension
     shared_tensions = tension.shape[1] > 0
     acc, error = totals.acc, totals.error
@@ -579,21 +581,16 @@ def advance(pos, vel, step0, nsteps, integrator, box, springs, piston, load, bas
                 contact_count[i] = cnt
                 break_loss[i] = loss
                 contact_err[i] = err
-        # 3. the bottom layer: springs, junctions, and its dissipation
-        #    (unsigned indices throughout: see _bond)
         if micro is not None:
+            # the Oslo law: each site's junctions from x(t_s) and v(t_s − dt/2), their elastic
+            # force added to the site's stored spring force, the foundation's damping kept
+            # for the step (a loop of its own: its branches would stop the step's vectorising)
             locked = t < micro.settle  # no junction breaks while the slider settles
-            # the Oslo law: the site's update and force in the same loop, from x(t_s) and
-            # v(t_s − dt/2); the foundation's damping counts as damping, the junctions'
-            # losses at the site
             for i in prange(nb):
-                a = pad + i
                 u = np.uint64(i)
-                g = _lattice_damping(ux, uy, uz, a, mask[u], springs)
-                ua = np.uint64(a)
-                vzi = uz[ua]
+                ua = np.uint64(pad + i)
                 ex, ey, ez, gz, cnt, loss = site_update(
-                    px[ua], py[ua], pz[ua], vzi, micro.z0, micro.kn, micro.eta_n, micro.kt,
+                    px[ua], py[ua], pz[ua], uz[ua], micro.z0, micro.kn, micro.eta_n, micro.kt,
                     micro.mu_s, micro.mu_d, dt, locked, sites.anchor_x, sites.anchor_y, sites.wait,
                     sites.age, micro.threshold, micro.reattach, i)
                 contact_force[0, u] = ex
@@ -601,11 +598,25 @@ def advance(pos, vel, step0, nsteps, integrator, box, springs, piston, load, bas
                 contact_force[2, u] = ez + gz
                 contact_count[u] = cnt
                 break_loss[u] = loss
-                dissipation[u] += (g[3] - gz * vzi) * dt + loss
+                elastic[0, u] += ex
+                elastic[1, u] += ey
+                elastic[2, u] += ez
+                site_damping[u] = gz
+        # 3. the bottom layer: springs, junctions, and its dissipation
+        #    (unsigned indices throughout: see _spring_bond)
+        if micro is not None:
+            # the foundation's damping counts as damping, the junctions' losses at the site
+            for i in prange(nb):
+                a = pad + i
+                u = np.uint64(i)
+                g = _lattice_damping(ux, uy, uz, a, mask[u], springs)
+                vzi = uz[np.uint64(a)]
+                gz = site_damping[u]
+                dissipation[u] += (g[3] - gz * vzi) * dt + break_loss[u]
                 power[u], invalid[u] = _kick_drift(
-                    px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, a,
-                    elastic[0, u] + ex, elastic[1, u] + ey, elastic[2, u] + ez, g[0], g[1],
-                    g[2] + gz, push[u], integrator, box)
+                    px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, a, elastic[0, u],
+                    elastic[1, u], elastic[2, u], g[0], g[1], g[2] + gz, push[u], integrator,
+                    box)
         else:
             for i in prange(nb):
                 a = pad + i

@@ -261,5 +261,7 @@ def build_system(cfg, d, rng: np.random.Generator) -> System:
             err=np.zeros(nb, dtype=np.int64), dissipation=np.zeros(nb)),
         totals=Totals(acc=np.zeros(N_ACC), error=np.zeros(3, dtype=np.int64)),
         work=Work(push=np.zeros(n), power=np.zeros(n), invalid=np.zeros(n, dtype=np.int64),
-                  elastic=np.zeros((3, n)), tension=np.zeros((9, n + 2 * pad if n <= SHARED_TENSIONS_MAX else 0))),
+                  elastic=np.zeros((3, n)),
+                  tension=np.zeros((9, n + 2 * pad if n <= SHARED_TENSIONS_MAX else 0)),
+                  site_damping=np.zeros(nb)),
     )
