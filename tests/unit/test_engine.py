@@ -191,6 +191,18 @@ def test_tensions_stored_once_per_spring_give_the_run_of_tensions_computed_at_bo
     assert_identical(shared, at_both_ends)
 
 
+def test_the_written_out_tension_pass_pairs_each_forward_spring_with_its_backward_end():
+    # _lattice_tensions stores the springs of these mask bits; _lattice_elastic_shared reads
+    # spring h back at bit BACKWARD[h], the neighbour at the opposite offset
+    from slipsim.engine.kernels import HALF_BITS
+    from slipsim.model.lattice import NN_OFFSETS, NNN_OFFSETS
+
+    forward, backward = (0, 2, 4, 6, 7, 10, 11, 14, 15), (1, 3, 5, 9, 8, 13, 12, 17, 16)
+    offsets = np.array(NN_OFFSETS + NNN_OFFSETS)
+    assert HALF_BITS == forward
+    np.testing.assert_array_equal(offsets[list(backward)], -offsets[list(forward)])
+
+
 def test_same_seed_gives_identical_data_and_another_seed_another_base():
     a_sim, a = run_arrays("seed=11")
     b_sim, b = run_arrays("seed=11")
