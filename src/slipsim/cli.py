@@ -232,7 +232,10 @@ COMMANDS: dict[str, Command] = {
 # ----------------------------------------------------------------------------
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The command line's parser; with ``command``, only that subcommand gets its arguments
+    (the others are listed): each subcommand's module is imported for them, which took a
+    twentieth of a warm ``slipsim run`` (docs/performance.md, round four)."""
     parser = argparse.ArgumentParser(
         prog="slipsim",
         description="3-D slider-spring friction model of a block sliding over a rough base",
@@ -245,14 +248,23 @@ def build_parser() -> argparse.ArgumentParser:
         # Also accepted after the subcommand; SUPPRESS keeps a global --debug.
         p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
                        help="show tracebacks on errors")
-        cmd.add_arguments(p)
+        if command is None or name == command:
+            cmd.add_arguments(p)
         p.set_defaults(_run=cmd.run)
     return parser
 
 
+def _command_of(argv: Sequence[str]) -> str | None:
+    """The subcommand ``argv`` names: its first word that is not an option (the global
+    options take no value), if it is one; else None."""
+    word = next((a for a in argv if not a.startswith("-")), None)
+    return word if word in COMMANDS else None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``slipsim`` console script; returns the exit code."""
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(_command_of(argv))
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # usage errors (2), --help/--version (0)

@@ -136,3 +136,26 @@ def test_ctrl_c_writes_a_checkpoint_exits_75_and_adds_no_frame_off_schedule(tmp_
     # the frames on schedule up to the checkpoint, and no "final" one (a resumed run lacks it)
     assert np.all(run.series.step.values % 10 == 0) and len(run.series.step) > 1
     assert np.all(run.snapshots.step.values % 5000 == 0)
+
+
+def test_a_subcommand_parses_the_same_when_only_its_own_arguments_are_built():
+    from slipsim.cli import COMMANDS, _command_of, build_parser
+
+    argv = ["--debug", "run", "thesis", "--out", "x", "--set", "seed=5", "--quiet"]
+    assert _command_of(argv) == "run"
+    assert vars(build_parser("run").parse_args(argv)) == vars(build_parser().parse_args(argv))
+    # every subcommand is still listed, so an unbuilt one is not "invalid choice"
+    lean = build_parser("run")
+    listed = next(a for a in lean._actions if a.dest == "command").choices
+    assert set(listed) == set(COMMANDS)
+    assert _command_of(["--version"]) is None and _command_of(["no-such-command"]) is None
+
+
+def test_slipsim_run_does_not_import_the_other_subcommands_modules():
+    code = ("import sys; from slipsim.cli import main; main(['run', '--help']); "
+            "print(sorted(m for m in sys.modules if m.startswith(('slipsim.analysis', "
+            "'slipsim.sweep', 'slipsim.studies', 'slipsim.bench', 'slipsim.viz'))))")
+    env = dict(os.environ, PYTHONPATH=str(SRC) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                         check=True).stdout
+    assert out.strip().splitlines()[-1] == "[]"
