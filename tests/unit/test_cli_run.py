@@ -23,9 +23,12 @@ QUICK = ["--set", "slider.nx=5", "--set", "slider.ny=4", "--set", "slider.nz=3",
          "--set", "output.field_every_slipping=0"]
 
 
+def _env_with_src():
+    return dict(os.environ, PYTHONPATH=str(SRC) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+
+
 def slipsim_process(*args, **kw):
-    env = dict(os.environ, PYTHONPATH=str(SRC) + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    return subprocess.Popen([sys.executable, "-m", "slipsim", *args], env=env,
+    return subprocess.Popen([sys.executable, "-m", "slipsim", *args], env=_env_with_src(),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
 
 
@@ -155,7 +158,6 @@ def test_slipsim_run_does_not_import_the_other_subcommands_modules():
     code = ("import sys; from slipsim.cli import main; main(['run', '--help']); "
             "print(sorted(m for m in sys.modules if m.startswith(('slipsim.analysis', "
             "'slipsim.sweep', 'slipsim.studies', 'slipsim.bench', 'slipsim.viz'))))")
-    env = dict(os.environ, PYTHONPATH=str(SRC) + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
-                         check=True).stdout
+    out = subprocess.run([sys.executable, "-c", code], env=_env_with_src(), capture_output=True,
+                         text=True, check=True).stdout
     assert out.strip().splitlines()[-1] == "[]"
