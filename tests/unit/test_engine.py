@@ -185,10 +185,42 @@ def test_tensions_stored_once_per_spring_give_the_run_of_tensions_computed_at_bo
 
     sim, shared = run_arrays(*overrides)
     assert sim.system.work.tension.shape[1] > 0
-    monkeypatch.setattr(system, "SHARED_TENSIONS_MAX", 0)
+    monkeypatch.setattr(system, "STORE_TENSIONS", False)
     sim, at_both_ends = run_arrays(*overrides)
     assert sim.system.work.tension.shape[1] == 0
     assert_identical(shared, at_both_ends)
+
+
+@pytest.mark.parametrize("overrides", [(), ("contact.law=oslo",), ("load.pressure=1e6",)],
+                         ids=["thesis", "oslo", "top load"])
+@pytest.mark.parametrize("block_particles", [1, 13], ids=["one row", "2+2+1 rows"])
+def test_layers_stepped_in_blocks_run_as_when_stepped_whole(monkeypatch, overrides,
+                                                            block_particles):
+    # in blocks, a block reads tensions that the layer above stores (springs 11 and 15 end
+    # there) and its own layer's next row (spring 7): the same bits only if each is stored
+    # before it is read; the blocks on two threads, the whole slider on one
+    from slipsim.engine import system
+
+    size = ("slider.nz=4",)
+    whole_sim, whole = run_arrays(*size, *overrides, "integrator.threads=1")
+    assert whole_sim.system.blocks.slab == 0
+    monkeypatch.setattr(system, "BLOCKS_ABOVE", 0)
+    monkeypatch.setattr(system, "BLOCK_PARTICLES", block_particles)
+    blocks_sim, blocks = run_arrays(*size, *overrides, "integrator.threads=2")
+    assert blocks_sim.system.blocks.slab == {1: 1, 13: 2}[block_particles]
+    assert blocks_sim.threads == 2
+    assert_identical(whole, blocks)
+
+
+def test_a_layer_is_cut_into_the_fewest_slabs_of_equal_rows(monkeypatch):
+    from slipsim.engine import system
+
+    monkeypatch.setattr(system, "BLOCK_PARTICLES", 32_768)
+    # 250 000 particles a layer: 8 slabs, 7 of 63 rows and one of 59
+    assert system.slab_rows(500, 500) == 63
+    assert system.slab_rows(200, 200) == 100      # 2 slabs
+    assert system.slab_rows(100, 100) == 100      # the whole layer
+    assert system.slab_rows(40_000, 2) == 1       # rows longer than a block: one each
 
 
 def test_the_written_out_tension_pass_pairs_each_forward_spring_with_its_backward_end():

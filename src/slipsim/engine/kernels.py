@@ -13,8 +13,8 @@ half-step velocity v(t_s − dt/2) — and writes buffer ``(s+1) % 2``:
 
 which is velocity Verlet (thesis eqs. 5.1–5.3) written as leapfrog.  Every
 write goes to the other buffer and every particle gathers the forces of its own
-bonds (each bond is evaluated from both ends), so particles can be computed in
-any order, on any number of threads, with bitwise-identical results.  After
+bonds (each bond's force is summed at both ends), so particles can be computed in
+any order, on any number of threads, in blocks or not, with bitwise-identical results.  After
 step s the two buffers hold the complete state at t_s: x(t_s) and
 v(t_s) = (v(t_s − dt/2) + v(t_s + dt/2)) / 2.
 
@@ -56,6 +56,10 @@ Box = namedtuple("Box", "x_lo x_hi y_lo y_hi z_lo z_hi")
 #: because a parallel loop body cannot receive a tuple.
 Springs = namedtuple("Springs", " ".join(f"o{o}" for o in range(18))
                      + " k1 k2 rest1 rest2 eta1 eta2 mask")
+#: The order of the layers above the bottom one: blocks of ``slab`` rows (y), each taken
+#: through every layer before the next (0: the whole slider in one pass).  Either way the
+#: results are bitwise the same.
+Blocks = namedtuple("Blocks", "slab")
 #: The piston: the trailing-face particles it pushes (none: no piston), its segments' start
 #: times, the wall's positions then and its velocities in them (one segment without a
 #: schedule), and its stiffness.
@@ -170,6 +174,13 @@ def _damper_bond(ux, uy, uz, b, on, eta, vxi, vyi, vzi):
     """Damping force of one bond on particle i and its dissipation rate; zero when absent."""
     b = np.uint64(b)
     return damper(ux[b] - vxi, uy[b] - vyi, uz[b] - vzi, eta if on != 0 else 0.0)
+
+
+@law
+def _store3(out, u, v):
+    out[0, u] = v[0]
+    out[1, u] = v[1]
+    out[2, u] = v[2]
 
 
 @law
@@ -344,6 +355,42 @@ def _bulk_particle(px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, i, pad, mask,
                        elastic[1, u], elastic[2, u], g[0], g[1], g[2], push[u], integ, box)
 
 
+# The blocks of a step.  Without ``Blocks.slab``: block 0 is every tension and elastic force
+# and the bottom layer's step, block 1 the other layers' step.  With it: block 0 is the
+# bottom layer's and the next one's tensions, the bottom layer's elastic forces and step;
+# then ``slab`` rows of one layer at a time, the slab taken up through every layer before
+# the next slab, so that the positions and tensions a block reads stay in the cache.  A
+# particle reads the tensions of its springs 11 and 15, stored by the particle at their
+# other end, in the layer above (rows y and y − 1), and of spring 7, in its own layer's next
+# row: so a block first stores those of the layer above, for its rows and the next one (the
+# row before is the previous slab's).  A tension stored twice has the same bits both times.
+
+@law
+def _n_blocks(n, nb, slab, row):
+    if slab == 0:
+        return 2
+    rows, layers = nb // row, n // nb
+    return 1 + (rows + slab - 1) // slab * (layers - 1)
+
+
+@law
+def _block(blk, n, nb, slab, row):
+    """Block ``blk``'s particles: (tensions from, to, elastic forces from, to, step from, to)."""
+    if slab == 0:
+        return (0, n, 0, n, 0, nb) if blk == 0 else (0, 0, 0, 0, nb, n)
+    if blk == 0:
+        return 0, min(2 * nb, n), 0, nb, 0, nb
+    layers = n // nb
+    k = blk - 1
+    z = 1 + k % (layers - 1)
+    y0 = k // (layers - 1) * slab
+    lo = z * nb + y0 * row
+    hi = min(lo + slab * row, (z + 1) * nb)
+    if z + 1 == layers:
+        return 0, 0, lo, hi, lo, hi
+    return lo + nb, min(hi + row, (z + 1) * nb) + nb, lo, hi, lo, hi
+
+
 @law
 def _junctions(x, y, z, base, l0, kb, reach, f_critical, irreversible, aging, aging_rate,
                aging_time, dt, jl, columns, row, broken, nb_broken, last):
@@ -502,8 +549,8 @@ def _any(flags, n):
 
 
 @parallel_kernel
-def advance(pos, vel, step0, nsteps, integrator, box, springs, piston, load, base, law, micro,
-            table, sites, contacts, totals, work):
+def advance(pos, vel, step0, nsteps, integrator, box, springs, blocks, piston, load, base, law,
+            micro, table, sites, contacts, totals, work):
     """Advance ``nsteps`` steps from step ``step0``; returns the number of steps done.
 
     Stops after the first step whose checks failed; ``totals.error`` then holds
@@ -524,6 +571,7 @@ def advance(pos, vel, step0, nsteps, integrator, box, springs, piston, load, bas
     acc, error = totals.acc, totals.error
     n = mask.shape[0]
     nb = contact_count.shape[0]
+    n_blocks = _n_blocks(n, nb, blocks.slab, springs.o2) if shared_tensions else 2
     pad = (pos.shape[2] - n) // 2
     dt = integrator.dt
     base_on = base.position.shape[0] > 0
@@ -544,102 +592,111 @@ def advance(pos, vel, step0, nsteps, integrator, box, springs, piston, load, bas
             f = piston_force(px[pad + i], xw, piston.kw)
             push[i] = f
             fx_piston += f
-        # the springs' elastic forces on every particle, from x(t_s) (a loop of its own:
-        # see _spring_bond)
-        if shared_tensions:
-            # each spring's square root and division once, not from both ends (a pass of
-            # its own, so every tension is there before any particle reads it)
-            for i in prange(n):
-                _lattice_tensions(px, py, pz, tension, pad + i, springs)
-            for i in prange(n):
-                u = np.uint64(i)
-                e = _lattice_elastic_shared(px, py, pz, tension, pad + i, mask[u], springs)
-                elastic[0, u] = e[0]
-                elastic[1, u] = e[1]
-                elastic[2, u] = e[2]
-        else:
-            for i in prange(n):
-                u = np.uint64(i)
-                e = _lattice_elastic(px, py, pz, pad + i, mask[u], springs)
-                elastic[0, u] = e[0]
-                elastic[1, u] = e[1]
-                elastic[2, u] = e[2]
-        # 2. junctions of the bottom layer, from x(t_s) (the law chosen once per step;
-        #    ``micro is None`` is known when this compiles, so only the law used is built)
-        if micro is None and base_on:
-            for i in prange(nb):
-                a = pad + i
-                fx, fy, fz, cnt, loss, nbr, err = _junctions(
-                    px[a], py[a], pz[a], base, law.l0, law.kb, law.reach, law.f_critical,
-                    law.irreversible, law.aging, law.aging_rate, law.aging_time, dt,
-                    junctions[i], columns, i, broken[i], n_broken[i], search[i])
-                n_broken[i] = nbr
-                contact_force[0, i] = fx
-                contact_force[1, i] = fy
-                contact_force[2, i] = fz
-                contact_damping[i] = law.eta_b * cnt
-                contact_count[i] = cnt
-                break_loss[i] = loss
-                contact_err[i] = err
-        if micro is not None:
-            # the Oslo law: each site's junctions from x(t_s) and v(t_s − dt/2), their elastic
-            # force added to the site's stored spring force, the foundation's damping kept
-            # for the step (a loop of its own: its branches would stop the step's vectorising)
-            locked = t < micro.settle  # no junction breaks while the slider settles
-            for i in prange(nb):
-                u = np.uint64(i)
-                ua = np.uint64(pad + i)
-                ex, ey, ez, gz, cnt, loss = site_update(
-                    px[ua], py[ua], pz[ua], uz[ua], micro.z0, micro.kn, micro.eta_n, micro.kt,
-                    micro.mu_s, micro.mu_d, dt, locked, sites.anchor_x, sites.anchor_y, sites.wait,
-                    sites.age, micro.threshold, micro.reattach, i)
-                contact_force[0, u] = ex
-                contact_force[1, u] = ey
-                contact_force[2, u] = ez + gz
-                contact_count[u] = cnt
-                break_loss[u] = loss
-                elastic[0, u] += ex
-                elastic[1, u] += ey
-                elastic[2, u] += ez
-                site_damping[u] = gz
-        # 3. the bottom layer: springs, junctions, and its dissipation
-        #    (unsigned indices throughout: see _spring_bond)
-        if micro is not None:
-            # the foundation's damping counts as damping, the junctions' losses at the site
-            for i in prange(nb):
-                a = pad + i
-                u = np.uint64(i)
-                g = _lattice_damping(ux, uy, uz, a, mask[u], springs)
-                vzi = uz[np.uint64(a)]
-                gz = site_damping[u]
-                dissipation[u] += (g[3] - gz * vzi) * dt + break_loss[u]
-                power[u], invalid[u] = _kick_drift(
-                    px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, a, elastic[0, u],
-                    elastic[1, u], elastic[2, u], g[0], g[1], g[2] + gz, push[u], integrator,
-                    box)
-        else:
-            for i in prange(nb):
-                a = pad + i
-                u = np.uint64(i)
-                g = _lattice_damping(ux, uy, uz, a, mask[u], springs)
-                ua = np.uint64(a)
-                vxi, vyi, vzi = ux[ua], uy[ua], uz[ua]
-                eta_b = contact_damping[u]
-                dissipation[u] += (g[3] + eta_b * (vxi * vxi + vyi * vyi + vzi * vzi)) * dt
-                power[u], invalid[u] = _kick_drift(
-                    px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, a,
-                    elastic[0, u] + contact_force[0, u], elastic[1, u] + contact_force[1, u],
-                    elastic[2, u] + contact_force[2, u], g[0] - eta_b * vxi,
-                    g[1] - eta_b * vyi, g[2] - eta_b * vzi, push[u], integrator, box)
-        # 4. every other layer, the load on the top one taken off its elastic force first
-        #    (serially: one layer, and a parallel region fewer per step)
-        for i in range(top, n):
-            elastic[2, np.uint64(i)] -= f_top
-        for i in prange(nb, n):
-            u = np.uint64(i)
-            power[u], invalid[u] = _bulk_particle(px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz,
-                                                  i, pad, mask, springs, elastic, push, integrator,
-                                                  box)
+        # 2.-4. a block at a time (_block): each spring's tension, the springs' elastic
+        #    forces, from x(t_s) (loops of their own: see _spring_bond), then the block's step
+        for blk in range(n_blocks):
+            t_lo, t_hi, e_lo, e_hi, lo, hi = _block(blk, n, nb, blocks.slab, springs.o2)
+            if shared_tensions and t_hi > t_lo:
+                # each spring's square root and division once, not from both ends (a pass
+                # of its own, so that every tension a particle reads is there before it)
+                for i in prange(t_lo, t_hi):
+                    _lattice_tensions(px, py, pz, tension, pad + i, springs)
+            if e_hi > e_lo:
+                if shared_tensions:
+                    for i in prange(e_lo, e_hi):
+                        u = np.uint64(i)
+                        _store3(elastic, u, _lattice_elastic_shared(px, py, pz, tension, pad + i,
+                                                                    mask[u], springs))
+                else:
+                    for i in prange(e_lo, e_hi):
+                        u = np.uint64(i)
+                        _store3(elastic, u, _lattice_elastic(px, py, pz, pad + i, mask[u],
+                                                             springs))
+            if blk == 0:
+                # 2. junctions of the bottom layer, from x(t_s) (the law chosen once per
+                #    step; ``micro is None`` is known when this compiles, so only the law
+                #    used is built)
+                if micro is None and base_on:
+                    for i in prange(nb):
+                        a = pad + i
+                        fx, fy, fz, cnt, loss, nbr, err = _junctions(
+                            px[a], py[a], pz[a], base, law.l0, law.kb, law.reach,
+                            law.f_critical, law.irreversible, law.aging, law.aging_rate,
+                            law.aging_time, dt, junctions[i], columns, i, broken[i],
+                            n_broken[i], search[i])
+                        n_broken[i] = nbr
+                        contact_force[0, i] = fx
+                        contact_force[1, i] = fy
+                        contact_force[2, i] = fz
+                        contact_damping[i] = law.eta_b * cnt
+                        contact_count[i] = cnt
+                        break_loss[i] = loss
+                        contact_err[i] = err
+                if micro is not None:
+                    # the Oslo law: each site's junctions from x(t_s) and v(t_s − dt/2),
+                    # their elastic force added to the site's stored spring force, the
+                    # foundation's damping kept for the step (a loop of its own: its
+                    # branches would stop the step's vectorising)
+                    locked = t < micro.settle  # no junction breaks while the slider settles
+                    for i in prange(nb):
+                        u = np.uint64(i)
+                        ua = np.uint64(pad + i)
+                        ex, ey, ez, gz, cnt, loss = site_update(
+                            px[ua], py[ua], pz[ua], uz[ua], micro.z0, micro.kn, micro.eta_n,
+                            micro.kt, micro.mu_s, micro.mu_d, dt, locked, sites.anchor_x,
+                            sites.anchor_y, sites.wait, sites.age, micro.threshold,
+                            micro.reattach, i)
+                        contact_force[0, u] = ex
+                        contact_force[1, u] = ey
+                        contact_force[2, u] = ez + gz
+                        contact_count[u] = cnt
+                        break_loss[u] = loss
+                        elastic[0, u] += ex
+                        elastic[1, u] += ey
+                        elastic[2, u] += ez
+                        site_damping[u] = gz
+                # 3. the bottom layer: springs, junctions, and its dissipation
+                #    (unsigned indices throughout: see _spring_bond)
+                if micro is not None:
+                    # the foundation's damping counts as damping, the junctions' losses at
+                    # the site
+                    for i in prange(nb):
+                        a = pad + i
+                        u = np.uint64(i)
+                        g = _lattice_damping(ux, uy, uz, a, mask[u], springs)
+                        vzi = uz[np.uint64(a)]
+                        gz = site_damping[u]
+                        dissipation[u] += (g[3] - gz * vzi) * dt + break_loss[u]
+                        power[u], invalid[u] = _kick_drift(
+                            px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, a, elastic[0, u],
+                            elastic[1, u], elastic[2, u], g[0], g[1], g[2] + gz, push[u],
+                            integrator, box)
+                else:
+                    for i in prange(nb):
+                        a = pad + i
+                        u = np.uint64(i)
+                        g = _lattice_damping(ux, uy, uz, a, mask[u], springs)
+                        ua = np.uint64(a)
+                        vxi, vyi, vzi = ux[ua], uy[ua], uz[ua]
+                        eta_b = contact_damping[u]
+                        dissipation[u] += (g[3] + eta_b * (vxi * vxi + vyi * vyi
+                                                           + vzi * vzi)) * dt
+                        power[u], invalid[u] = _kick_drift(
+                            px, py, pz, ux, uy, uz, qx, qy, qz, wx, wy, wz, a,
+                            elastic[0, u] + contact_force[0, u],
+                            elastic[1, u] + contact_force[1, u],
+                            elastic[2, u] + contact_force[2, u], g[0] - eta_b * vxi,
+                            g[1] - eta_b * vyi, g[2] - eta_b * vzi, push[u], integrator, box)
+            else:
+                # 4. the other layers, the load on the top one taken off its elastic force
+                #    first (serially: one layer, and a parallel region fewer per step)
+                for i in range(max(lo, top), hi):
+                    elastic[2, np.uint64(i)] -= f_top
+                for i in prange(lo, hi):
+                    u = np.uint64(i)
+                    power[u], invalid[u] = _bulk_particle(px, py, pz, ux, uy, uz, qx, qy, qz,
+                                                          wx, wy, wz, i, pad, mask, springs,
+                                                          elastic, push, integrator, box)
         # 5. sums in index order, and the checks
         damping_power = _ordered_sum(power, 0, n)
         loss = _ordered_sum(break_loss, 0, nb) if base_on else 0.0

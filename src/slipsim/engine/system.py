@@ -29,6 +29,7 @@ from .kernels import (
     JUNCTION_COLUMNS,
     N_ACC,
     Base,
+    Blocks,
     Box,
     Contacts,
     Integrator,
@@ -50,11 +51,23 @@ KERNEL_INPUTS = tuple(inspect.signature(advance.py_func).parameters)[4:]
 #: Capacity of the table of junctions a broken irreversibly (per bottom particle).
 BROKEN_CAPACITY = 64
 
-#: Up to this many particles each spring's tension is computed once a step and stored
-#: (72 B a particle), not at both ends of the spring: measured 1.16x as fast at 40x40x16,
-#: 1.03x at 100x100x40, 0.98x at 10^6 particles, where the tensions pass through memory
-#: rather than cache (docs/performance.md).  Either way the run is bitwise the same.
-SHARED_TENSIONS_MAX = 500_000
+#: Each spring's tension is computed once a step and stored (72 B a particle), not at both
+#: ends of the spring: half the square roots and divisions (docs/performance.md).  False
+#: computes it at both ends, bitwise the same (the tests compare the two).
+STORE_TENSIONS = True
+#: Above this many particles the layers above the bottom one are stepped in blocks of about
+#: BLOCK_PARTICLES (whole rows; kernels.Blocks), so that the positions and tensions a block
+#: reads stay in the cache: below it they stay there anyway, and a block costs its parallel
+#: regions.  Either way the run is bitwise the same.
+BLOCKS_ABOVE = 500_000
+BLOCK_PARTICLES = 32_768
+
+
+def slab_rows(nx: int, ny: int) -> int:
+    """Rows per block: the layer's ny rows in ⌈nx·ny / BLOCK_PARTICLES⌉ slabs of equal
+    rows (the last one shorter where they do not divide)."""
+    slabs = -(-nx * ny // BLOCK_PARTICLES)
+    return -(-ny // slabs)
 
 
 def junction_capacity(adhesion: float, spacing: float = 1.0) -> int:
@@ -95,6 +108,7 @@ class System:
     integrator: Integrator
     box: Box
     springs: Springs
+    blocks: Blocks
     piston: Piston
     load: Load
     base: Base
@@ -234,6 +248,7 @@ def build_system(cfg, d, rng: np.random.Generator) -> System:
                 z_lo=float(z_lo), z_hi=float(hi[2])),
         springs=Springs(*(int(o) for o in flat), k1=d.k1, k2=d.k2, rest1=l0, rest2=SQRT2 * l0,
                         eta1=d.eta1, eta2=d.eta2, mask=neighbour_mask(nx, ny, nz, offsets)),
+        blocks=Blocks(slab=slab_rows(nx, ny) if n > BLOCKS_ABOVE else 0),
         # no piston: no particle on its face
         piston=Piston(face_index=np.flatnonzero(on_face & in_band & bool(cfg.piston.enabled)),
                       starts=starts, positions=x_w0 + travel, velocities=velocities, kw=d.kw),
@@ -262,6 +277,6 @@ def build_system(cfg, d, rng: np.random.Generator) -> System:
         totals=Totals(acc=np.zeros(N_ACC), error=np.zeros(3, dtype=np.int64)),
         work=Work(push=np.zeros(n), power=np.zeros(n), invalid=np.zeros(n, dtype=np.int64),
                   elastic=np.zeros((3, n)),
-                  tension=np.zeros((9, n + 2 * pad if n <= SHARED_TENSIONS_MAX else 0)),
+                  tension=np.zeros((9, n + 2 * pad if STORE_TENSIONS else 0)),
                   site_damping=np.zeros(nb)),
     )
