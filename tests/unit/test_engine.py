@@ -212,6 +212,19 @@ def test_layers_stepped_in_blocks_run_as_when_stepped_whole(monkeypatch, overrid
     assert_identical(whole, blocks)
 
 
+def test_without_stored_tensions_a_slider_above_the_block_limit_is_stepped_whole(monkeypatch):
+    # blocks read the tensions the layer above stored: computed at both ends there are none
+    from slipsim.engine import system
+
+    _, whole = run_arrays("slider.nz=4")
+    monkeypatch.setattr(system, "STORE_TENSIONS", False)
+    monkeypatch.setattr(system, "BLOCKS_ABOVE", 0)
+    monkeypatch.setattr(system, "BLOCK_PARTICLES", 1)
+    sim, at_both_ends = run_arrays("slider.nz=4")
+    assert sim.system.blocks.slab == 1 and sim.system.work.tension.shape[1] == 0
+    assert_identical(whole, at_both_ends)
+
+
 def test_a_layer_is_cut_into_the_fewest_slabs_of_equal_rows(monkeypatch):
     from slipsim.engine import system
 

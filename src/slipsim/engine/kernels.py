@@ -14,8 +14,8 @@ half-step velocity v(t_s − dt/2) — and writes buffer ``(s+1) % 2``:
 which is velocity Verlet (thesis eqs. 5.1–5.3) written as leapfrog.  Every
 write goes to the other buffer and every particle gathers the forces of its own
 bonds (each bond's force is summed at both ends), so particles can be computed in
-any order, on any number of threads, in blocks or not, with bitwise-identical results.  After
-step s the two buffers hold the complete state at t_s: x(t_s) and
+any order, in blocks or not, on any number of threads, with bitwise-identical
+results.  After step s the two buffers hold the complete state at t_s: x(t_s) and
 v(t_s) = (v(t_s − dt/2) + v(t_s + dt/2)) / 2.
 
 Sums over particles (dissipated power, piston force) are taken serially in
@@ -571,7 +571,8 @@ def advance(pos, vel, step0, nsteps, integrator, box, springs, blocks, piston, l
     acc, error = totals.acc, totals.error
     n = mask.shape[0]
     nb = contact_count.shape[0]
-    n_blocks = _n_blocks(n, nb, blocks.slab, springs.o2) if shared_tensions else 2
+    slab = blocks.slab if shared_tensions else 0  # blocks read stored tensions
+    n_blocks = _n_blocks(n, nb, slab, springs.o2)
     pad = (pos.shape[2] - n) // 2
     dt = integrator.dt
     base_on = base.position.shape[0] > 0
@@ -595,7 +596,7 @@ def advance(pos, vel, step0, nsteps, integrator, box, springs, blocks, piston, l
         # 2.-4. a block at a time (_block): each spring's tension, the springs' elastic
         #    forces, from x(t_s) (loops of their own: see _spring_bond), then the block's step
         for blk in range(n_blocks):
-            t_lo, t_hi, e_lo, e_hi, lo, hi = _block(blk, n, nb, blocks.slab, springs.o2)
+            t_lo, t_hi, e_lo, e_hi, lo, hi = _block(blk, n, nb, slab, springs.o2)
             if shared_tensions and t_hi > t_lo:
                 # each spring's square root and division once, not from both ends (a pass
                 # of its own, so that every tension a particle reads is there before it)
