@@ -1,4 +1,4 @@
 """``python -m slipsim`` runs the command-line interface."""
-from slipsim.cli import main
+from slipsim.cli import console
 
-raise SystemExit(main())
+console()

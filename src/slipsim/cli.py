@@ -11,11 +11,15 @@ run`` writes a checkpoint then and exits 75 (:class:`~slipsim.errors.Checkpointe
 from __future__ import annotations
 
 import argparse
+import atexit
 import errno
+import importlib.machinery
+import importlib.util
 import json
 import os
 import signal
 import sys
+import threading
 import traceback
 from pathlib import Path
 from typing import Callable, NamedTuple, Sequence
@@ -261,6 +265,39 @@ def _command_of(argv: Sequence[str]) -> str | None:
     return word if word in COMMANDS else None
 
 
+#: The module Numba imports at its first compilation or cache load to learn whether a BLAS
+#: is there (``numba.np.arraymath``), whether or not a kernel uses one.
+NUMBA_BLAS_CHECK = "scipy.linalg.cython_blas"
+
+
+def _preload_blas_check() -> bool:
+    """Load SciPy's BLAS extension module for Numba's check, without the rest of scipy.linalg.
+
+    The usual import first runs ``scipy.linalg``'s ``__init__``: 0.19 s of a command's start
+    with SciPy 1.17 (its array-API layer imports ``numpy.f2py``); the extension module alone
+    loads in 0.02-0.03 s (docs/performance.md, warm start).  Done here, in the command line's
+    own process, because a ``scipy.linalg`` imported after it has no attribute
+    ``cython_blas`` (``from scipy.linalg import cython_blas`` and Numba's BLAS calls still
+    work).  Anything unexpected leaves the import to Numba.  Returns whether it loaded it.
+    """
+    if NUMBA_BLAS_CHECK in sys.modules or "scipy.linalg" in sys.modules:
+        return False
+    try:
+        scipy = importlib.util.find_spec("scipy")
+        folder = os.path.join(scipy.submodule_search_locations[0], "linalg")
+        path = next(p for p in (os.path.join(folder, "cython_blas" + suffix)
+                                for suffix in importlib.machinery.EXTENSION_SUFFIXES)
+                    if os.path.isfile(p))
+        spec = importlib.util.spec_from_file_location(NUMBA_BLAS_CHECK, path)
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[NUMBA_BLAS_CHECK] = module
+        spec.loader.exec_module(module)
+    except Exception:  # noqa: BLE001 - no SciPy, another layout: Numba imports it as usual
+        sys.modules.pop(NUMBA_BLAS_CHECK, None)
+        return False
+    return True
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``slipsim`` console script; returns the exit code."""
     argv = sys.argv[1:] if argv is None else list(argv)
@@ -272,6 +309,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not getattr(args, "_run", None):
         parser.print_help(sys.stderr)
         return 2
+    _preload_blas_check()   # before Numba's first cache load: a faster start
     previous = signal.getsignal(signal.SIGTERM)
     try:
         signal.signal(signal.SIGTERM, _terminate)
@@ -301,6 +339,27 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
+
+
+def console() -> None:
+    """The ``slipsim`` console script and ``python -m slipsim``: ``main()``, then the process
+    ends without the interpreter's teardown of its modules.
+
+    Numba's thousands of objects made that teardown 0.15-0.2 s of every command (a warm
+    100-step run took 1.1 s, 0.85 s without it; docs/performance.md).  Nothing is left to it:
+    every output is closed when ``main`` returns, and the exit handlers are run and the
+    standard streams flushed here.  While another thread is alive, or a stream cannot be
+    flushed, the usual exit does the rest."""
+    code = main()
+    if threading.active_count() == 1:
+        try:
+            atexit._run_exitfuncs()
+            sys.stdout.flush()
+            sys.stderr.flush()
+        except Exception:  # noqa: BLE001 - e.g. a closed pipe: the interpreter reports it
+            sys.exit(code)
+        os._exit(code)
+    sys.exit(code)
 
 
 def _terminate(signum, frame):

@@ -1,6 +1,7 @@
 """`slipsim run`: outputs, overwrite policy, failures and interruptions (as a user sees them)."""
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -161,3 +162,54 @@ def test_slipsim_run_does_not_import_the_other_subcommands_modules():
     out = subprocess.run([sys.executable, "-c", code], env=_env_with_src(), capture_output=True,
                          text=True, check=True).stdout
     assert out.strip().splitlines()[-1] == "[]"
+
+
+def _python(code, **kw):
+    return subprocess.run([sys.executable, "-c", code], env=_env_with_src(), capture_output=True,
+                          text=True, timeout=600, **kw)
+
+
+def test_the_console_script_skips_the_teardown_but_runs_the_exit_handlers_and_flushes(tmp_path):
+    # an object that says when the interpreter's teardown collects it: never, here
+    setup = ("import atexit, sys; atexit.register(lambda: print('exit handler ran')); "
+             "T = type('T', (), {'__del__': lambda self: print('teardown')}); kept = T(); ")
+    done = _python(setup + "sys.argv = ['slipsim', 'info', 'thesis', '--json']; "
+                   "from slipsim.cli import console; console()")
+    assert done.returncode == 0
+    *info, last = done.stdout.splitlines()
+    assert last == "exit handler ran" and json.loads("\n".join(info))["l0"] > 0
+    refused = _python(setup + f"sys.argv = ['slipsim', 'run', 'thesis', '--out', {str(tmp_path)!r}, "
+                      "'--set', 'run.steps=-1']; from slipsim.cli import console; console()")
+    assert refused.returncode == 2 and refused.stdout == "exit handler ran\n"
+    assert len(refused.stderr.splitlines()) == 1 and "run.steps" in refused.stderr
+
+
+def test_the_console_script_leaves_the_exit_to_python_while_another_thread_runs():
+    thread = ("import sys, threading, time; "
+              "threading.Thread(target=lambda: (time.sleep(0.5), print('thread done'))).start(); ")
+    done = _python(thread + "sys.argv = ['slipsim', '--version']; "
+                   "from slipsim.cli import console; console()")
+    assert done.returncode == 0 and done.stdout.splitlines()[-1] == "thread done"
+
+
+def test_a_run_loads_numbas_blas_check_without_importing_scipy_linalg(tmp_path):
+    out = tmp_path / "run"
+    code = ("import sys; from slipsim.cli import main; "
+            f"code = main(['run', 'thesis', '--out', {str(out)!r}, '--quiet', *{QUICK!r}]); "
+            "from numba.np import arraymath; "
+            "print(code, 'scipy.linalg' in sys.modules, arraymath._HAVE_BLAS)")
+    assert _python(code, check=True).stdout.splitlines()[-1].split() == ["0", "False", "True"]
+
+
+def test_the_blas_module_loaded_for_numba_serves_numba_and_scipy_as_imported_usually():
+    code = ("import sys; from slipsim.cli import _preload_blas_check; "
+            "first, again = _preload_blas_check(), _preload_blas_check(); "
+            "import numba, numpy as np; "
+            "dot = numba.njit(lambda a, b: np.dot(a, b)); "
+            "a = np.arange(6.0).reshape(2, 3); "
+            "assert (dot(a, a.T) == a @ a.T).all(); "
+            "from scipy.linalg import cython_blas; import scipy.linalg, scipy.optimize; "
+            "fit = scipy.optimize.curve_fit(lambda x, k: k * x, np.arange(5.0), 3 * np.arange(5.0)); "
+            "print(first, again, cython_blas is sys.modules['scipy.linalg.cython_blas'], "
+            "round(float(fit[0][0]), 9), float(scipy.linalg.solve(np.eye(2), np.ones(2))[0]))")
+    assert _python(code, check=True).stdout.split() == ["True", "False", "True", "3.0", "1.0"]
