@@ -213,3 +213,12 @@ def test_the_blas_module_loaded_for_numba_serves_numba_and_scipy_as_imported_usu
             "print(first, again, cython_blas is sys.modules['scipy.linalg.cython_blas'], "
             "round(float(fit[0][0]), 9), float(scipy.linalg.solve(np.eye(2), np.ones(2))[0]))")
     assert _python(code, check=True).stdout.split() == ["True", "False", "True", "3.0", "1.0"]
+
+
+def test_rerunning_over_a_run_with_force_does_not_import_xarray(tmp_path):
+    out = tmp_path / "run"
+    assert main(["run", "thesis", "--out", str(out), "--quiet", *QUICK]) == 0
+    code = ("import sys; from slipsim.cli import main; "
+            f"code = main(['run', 'thesis', '--out', {str(out)!r}, '--force', '--quiet', *{QUICK!r}]); "
+            "print(code, 'xarray' in sys.modules)")
+    assert _python(code, check=True).stdout.splitlines()[-1].split() == ["0", "False"]

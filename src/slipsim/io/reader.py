@@ -20,14 +20,19 @@ import os
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import h5py
 import numpy as np
-import xarray as xr
 
 from slipsim.errors import CorruptFile
 from slipsim.io.h5md import RUN_FILE
 from slipsim.observables import FIELDS, LAW_FIELDS, SERIES, SNAPSHOT, ZERO_IF_ABSENT
+
+if TYPE_CHECKING:
+    # xarray (0.6 s to import, with pandas) is imported where the datasets are built, so that
+    # a command that only opens a run file (`run --force`'s check that it is slipsim's) starts fast
+    import xarray as xr
 
 __all__ = ["RunData", "open_run"]
 
@@ -193,6 +198,7 @@ def _ordered(group, known):
 
 
 def _series(f) -> xr.Dataset:
+    import xarray as xr
     obs = f.get("observables")
     names = _ordered(obs, SERIES)
     step, time, vals = _read_schedule(obs, names) if names else (np.zeros(0, np.int64), np.zeros(0), {})
@@ -211,6 +217,7 @@ def _series(f) -> xr.Dataset:
 
 
 def _fields(f, nx, ny, l0) -> xr.Dataset:
+    import xarray as xr
     bottom = f.get("observables/bottom")
     names = _ordered(bottom, {**FIELDS, **LAW_FIELDS})
     step, time, vals = _read_schedule(bottom, names) if names else (np.zeros(0, np.int64), np.zeros(0), {})
@@ -236,6 +243,7 @@ def _fields(f, nx, ny, l0) -> xr.Dataset:
 
 
 def _snapshots(f, nx, ny, nz) -> xr.Dataset:
+    import xarray as xr
     slider = f.get("particles/slider")
     names = _ordered(slider, SNAPSHOT)
     step, time, vals = _read_schedule(slider, names) if names else (np.zeros(0, np.int64), np.zeros(0), {})
