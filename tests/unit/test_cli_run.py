@@ -178,7 +178,8 @@ def test_the_console_script_skips_the_teardown_but_runs_the_exit_handlers_and_fl
     assert done.returncode == 0
     *info, last = done.stdout.splitlines()
     assert last == "exit handler ran" and json.loads("\n".join(info))["l0"] > 0
-    refused = _python(setup + f"sys.argv = ['slipsim', 'run', 'thesis', '--out', {str(tmp_path)!r}, "
+    refused = _python(setup + "sys.argv = ['slipsim', 'run', 'thesis', "
+                      f"'--out', {str(tmp_path)!r}, "
                       "'--set', 'run.steps=-1']; from slipsim.cli import console; console()")
     assert refused.returncode == 2 and refused.stdout == "exit handler ran\n"
     assert len(refused.stderr.splitlines()) == 1 and "run.steps" in refused.stderr
@@ -209,7 +210,7 @@ def test_the_blas_module_loaded_for_numba_serves_numba_and_scipy_as_imported_usu
             "a = np.arange(6.0).reshape(2, 3); "
             "assert (dot(a, a.T) == a @ a.T).all(); "
             "from scipy.linalg import cython_blas; import scipy.linalg, scipy.optimize; "
-            "fit = scipy.optimize.curve_fit(lambda x, k: k * x, np.arange(5.0), 3 * np.arange(5.0)); "
+            "x = np.arange(5.0); fit = scipy.optimize.curve_fit(lambda x, k: k * x, x, 3 * x); "
             "print(first, again, cython_blas is sys.modules['scipy.linalg.cython_blas'], "
             "round(float(fit[0][0]), 9), float(scipy.linalg.solve(np.eye(2), np.ones(2))[0]))")
     assert _python(code, check=True).stdout.split() == ["True", "False", "True", "3.0", "1.0"]
@@ -219,6 +220,7 @@ def test_rerunning_over_a_run_with_force_does_not_import_xarray(tmp_path):
     out = tmp_path / "run"
     assert main(["run", "thesis", "--out", str(out), "--quiet", *QUICK]) == 0
     code = ("import sys; from slipsim.cli import main; "
-            f"code = main(['run', 'thesis', '--out', {str(out)!r}, '--force', '--quiet', *{QUICK!r}]); "
+            f"code = main(['run', 'thesis', '--out', {str(out)!r}, '--force', '--quiet', "
+            f"*{QUICK!r}]); "
             "print(code, 'xarray' in sys.modules)")
     assert _python(code, check=True).stdout.splitlines()[-1].split() == ["0", "False"]
