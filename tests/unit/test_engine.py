@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from helpers import ROUGH, Recorder, assert_identical, make_config, recorded_run
+from slipsim.engine import kernels
 from slipsim.engine.kernels import AGE
 from slipsim.engine.reference import reference_forces
 from slipsim.engine.simulation import Simulation
@@ -168,11 +169,30 @@ def run_arrays(*overrides):
     return recorded_run(make_config(*ROUGH, *overrides))
 
 
-def test_one_and_two_threads_give_bitwise_identical_data():
-    _, one = run_arrays("integrator.threads=1")
-    sim, two = run_arrays("integrator.threads=2")
+AGING = ("contact.law=aging", "contact.adhesion=1.5", "contact.critical_force=100",
+         "contact.irreversible=true", "contact.aging_rate=0.5", "contact.aging_time=2e-5")
+
+
+@pytest.mark.parametrize("overrides", [(), ("contact.law=oslo",), AGING, ("load.pressure=1e6",)],
+                         ids=["thesis", "oslo", "aging", "top load"])
+def test_the_serial_build_on_one_thread_gives_the_parallel_builds_bits_on_two(overrides):
+    # the serial twin's loops are vectorised behind LLVM's run-time overlap checks, the
+    # parallel build's in parfor bodies: the same arithmetic, so the same bits
+    one_sim, one = run_arrays(*overrides, "integrator.threads=1")
+    sim, two = run_arrays(*overrides, "integrator.threads=2")
+    assert one_sim._kernel is kernels.advance_serial and sim._kernel is kernels.advance
     assert sim.threads == 2
     assert_identical(one, two)
+
+
+def test_the_serial_twin_has_a_cache_of_its_own():
+    # Numba's cache keys an entry by the function's name and bytecode, not its options
+    twin, parallel = kernels.advance_serial.py_func, kernels.advance.py_func
+    assert twin.__code__.co_code == parallel.__code__.co_code
+    assert (kernels.advance_serial._cache._cache_file._index_name
+            != kernels.advance._cache._cache_file._index_name)
+    assert "parallel" in kernels.advance.targetoptions
+    assert "parallel" not in kernels.advance_serial.targetoptions
 
 
 @pytest.mark.parametrize("overrides", [(), ("contact.law=oslo",), ("load.pressure=1e6",)],
@@ -359,7 +379,6 @@ def test_without_a_mark_the_interval_fields_are_the_cumulative_ones():
 def test_the_time_loop_is_built_per_law_family_so_a_thesis_run_compiles_no_oslo_law():
     # ``micro`` is None outside the Oslo law: a type of its own, whose branch Numba prunes
     # before typing (the cold compile then builds only the law a run uses)
-    from slipsim.engine.kernels import advance
     from slipsim.engine.system import KERNEL_INPUTS
 
     micro = KERNEL_INPUTS.index("micro")
@@ -369,5 +388,6 @@ def test_the_time_loop_is_built_per_law_family_so_a_thesis_run_compiles_no_oslo_
     oslo = Simulation(make_config("slider.nx=4", "slider.ny=3", "slider.nz=2", "contact.law=oslo"))
     assert type(oslo.system.kernel_args()[micro]).__name__ == "MicroLaw"
     oslo.advance(2)
-    kinds = {str(sig[4 + micro]) for sig in advance.signatures}  # after pos, vel, step0, nsteps
+    assert oslo._kernel is thesis._kernel   # the build for their thread count
+    kinds = {str(sig[4 + micro]) for sig in thesis._kernel.signatures}  # after pos, vel, step0, nsteps
     assert "none" in kinds and any("MicroLaw" in k for k in kinds)

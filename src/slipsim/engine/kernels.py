@@ -27,7 +27,7 @@ from collections import namedtuple
 
 import numpy as np
 
-from .._jit import inlined_by_llvm, kernel, law, parallel_kernel, prange
+from .._jit import inlined_by_llvm, kernel, law, parallel_kernel, prange, serial_twin
 from ..interactions.contacts import (
     ERR_BROKEN_TABLE_FULL,
     ERR_JUNCTION_TABLE_FULL,
@@ -729,6 +729,11 @@ def advance(pos, vel, step0, nsteps, integrator, box, springs, blocks, piston, l
                     error[2] = step
                     return s + 1
     return nsteps
+
+
+#: ``advance`` for a Simulation on one thread: the same loops with no parallel regions to
+#: enter (1.6 µs each, five a step: a third of a 400-particle slider's step), the same bits.
+advance_serial = serial_twin(advance, "advance_serial")
 
 
 #: Bits of the forward half of the neighbours (each spring once), in the mask's numbering:

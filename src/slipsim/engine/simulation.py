@@ -44,6 +44,7 @@ from .kernels import (
     ERR_NONFINITE,
     ERR_OUTSIDE,
     advance,
+    advance_serial,
     lattice_energy,
 )
 from ..io.reporters import BetweenFrames, MarksIntervals
@@ -235,6 +236,10 @@ class Simulation:
             rng = np.random.default_rng(self.seed_sequence.spawn(1)[0])
         self.system = build_system(config, self.derived, rng)
         self.threads = self._choose_threads(config.integrator.threads)
+        # configured for one thread: the serial build (a configuration compiles one of the
+        # two; sweep members run on one thread); else the parallel one, also for its chunks
+        # on one thread (a busy machine)
+        self._kernel = advance_serial if self.threads == 1 else advance
         self.step = 0             # the buffers hold x(t_step), v(t_step − dt/2)
         self._next_observed = 0   # the first step not yet reported
         self._initial_bottom = self.system.lattice(self.system.pos, 0)[:, 0].copy()
@@ -265,7 +270,7 @@ class Simulation:
     def _advance_kernel(self, step0: int, n: int, threads: int | None = None) -> int:
         s = self.system
         set_threads(threads or self.threads)
-        return advance(s.pos, s.vel, step0, n, *s.kernel_args())
+        return self._kernel(s.pos, s.vel, step0, n, *s.kernel_args())
 
     def advance(self, n: int, threads: int | None = None) -> None:
         """Advance ``n`` steps on ``threads`` threads (default: the configured number; the
