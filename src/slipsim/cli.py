@@ -33,6 +33,8 @@ class Command(NamedTuple):
     help: str
     add_arguments: Callable[[argparse.ArgumentParser], None]
     run: Callable[[argparse.Namespace], int]
+    #: whether it runs the compiled engine (loads Numba's cached kernels)
+    engine: bool = False
 
 
 # ----------------------------------------------------------------------------
@@ -213,16 +215,17 @@ def _viz(name: str) -> tuple[Callable, Callable]:
 COMMANDS: dict[str, Command] = {
     "info": Command("print the derived parameters and calibration warnings",
                     _add_info_arguments, _cmd_info),
-    "run": Command("run a simulation into an output directory", _add_run_arguments, _cmd_run),
+    "run": Command("run a simulation into an output directory", _add_run_arguments, _cmd_run,
+                   engine=True),
     "bench": Command("measure throughput, compile time, memory and output cost (optionally vs LAMMPS)",
-                     _add_bench_arguments, _cmd_bench),
+                     _add_bench_arguments, _cmd_bench, engine=True),
     "analyze": Command("measure friction, steady state, cycles, spectra, slip events and fronts of a run",
                        _add_analyze_arguments, _cmd_analyze),
     "study": Command("reproduce a study of the thesis (steady: chapter 8, onset: chapter 9) or "
                      "ask chapter 8's questions on other bases (interfaces)",
-                     _add_study_arguments, _cmd_study),
+                     _add_study_arguments, _cmd_study, engine=True),
     "sweep": Command("run the members of a sweep file (docs/sweeps.md), resumable, on local "
-                     "cores or a Dask cluster", _add_sweep_arguments, _cmd_sweep),
+                     "cores or a Dask cluster", _add_sweep_arguments, _cmd_sweep, engine=True),
     "export-vtk": Command("write the snapshots as a ParaView time series (RUN/vtk/slider.pvd)",
                           *_viz("export_vtk")),
     "plot": Command("draw the figures of a run into RUN/figures", *_viz("plot")),
@@ -299,9 +302,11 @@ def _preload_blas_check() -> bool:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``slipsim`` console script; returns the exit code."""
+    """The command line (``argv``, default ``sys.argv[1:]``); returns the exit code
+    (:func:`console` is the console script)."""
     argv = sys.argv[1:] if argv is None else list(argv)
-    parser = build_parser(_command_of(argv))
+    command = _command_of(argv)
+    parser = build_parser(command)
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # usage errors (2), --help/--version (0)
@@ -309,7 +314,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not getattr(args, "_run", None):
         parser.print_help(sys.stderr)
         return 2
-    _preload_blas_check()   # before Numba's first cache load: a faster start
+    if command is not None and COMMANDS[command].engine:
+        _preload_blas_check()   # before Numba's first cache load: a faster start
     previous = signal.getsignal(signal.SIGTERM)
     try:
         signal.signal(signal.SIGTERM, _terminate)

@@ -224,3 +224,9 @@ def test_rerunning_over_a_run_with_force_does_not_import_xarray(tmp_path):
             f"*{QUICK!r}]); "
             "print(code, 'xarray' in sys.modules)")
     assert _python(code, check=True).stdout.splitlines()[-1].split() == ["0", "False"]
+
+
+def test_a_command_that_runs_no_engine_does_not_load_scipy_for_numba():
+    code = ("import sys; from slipsim.cli import main; code = main(['info', 'thesis']); "
+            "print(code, 'scipy.linalg.cython_blas' in sys.modules)")
+    assert _python(code, check=True).stdout.splitlines()[-1].split() == ["0", "False"]
