@@ -159,9 +159,7 @@ def test_slipsim_run_does_not_import_the_other_subcommands_modules():
     code = ("import sys; from slipsim.cli import main; main(['run', '--help']); "
             "print(sorted(m for m in sys.modules if m.startswith(('slipsim.analysis', "
             "'slipsim.sweep', 'slipsim.studies', 'slipsim.bench', 'slipsim.viz'))))")
-    out = subprocess.run([sys.executable, "-c", code], env=_env_with_src(), capture_output=True,
-                         text=True, check=True).stdout
-    assert out.strip().splitlines()[-1] == "[]"
+    assert _python(code, check=True).stdout.strip().splitlines()[-1] == "[]"
 
 
 def _python(code, **kw):
