@@ -311,6 +311,60 @@ def test_compiled_spring_energy_equals_the_numpy_twin():
     assert rec.series[-1]["energy_springs"] == pytest.approx(expected, rel=1e-12)
 
 
+def _spring_energy_in_index_order(px, py, pz, lat, pad):
+    """The recorded spring energy's summation order, spelled out: particle by particle, its
+    forward springs in HALF_BITS order, absent ones skipped (the compiled kernel's until it
+    summed through a buffer; the regression reference holds its bits)."""
+    offsets = [getattr(lat, f"o{o}") for o in range(18)]
+    total = 0.0
+    for i, m in enumerate(lat.mask.tolist()):
+        a = pad + i
+        for h, bit in enumerate(kernels.HALF_BITS):
+            if (m >> bit) & 1:
+                b = a + offsets[bit]
+                dx, dy, dz = px[b] - px[a], py[b] - py[a], pz[b] - pz[a]
+                r = np.sqrt(dx * dx + dy * dy + dz * dz)
+                k, rest = (lat.k1, lat.rest1) if h < kernels._N_NN_HALF else (lat.k2, lat.rest2)
+                total += 0.5 * k * (r - rest) * (r - rest)
+    return total
+
+
+@pytest.mark.parametrize("nx, ny, chunks", [(6, 4, 1), (40, 20, 3)])
+def test_the_compiled_spring_energy_sums_in_index_order_bit_for_bit(nx, ny, chunks):
+    # 40 × 20 × 3 = 2400 particles: three of the kernel's chunks, the last one short
+    sim = Simulation(make_config(f"slider.nx={nx}", f"slider.ny={ny}", "slider.nz=3"))
+    sim.advance(300)
+    s = sim.system
+    assert -(-s.n // kernels._ENERGY_CHUNK) == chunks
+    px, py, pz = (s.pos[sim.step % 2, c] for c in range(3))
+    expected = _spring_energy_in_index_order(px, py, pz, s.springs, s.pad)
+    assert expected > 0
+    assert kernels.lattice_energy(px, py, pz, s.springs, s.pad) == expected
+
+
+def test_compiled_junction_energy_gives_the_numpy_twins_bits():
+    sim = Simulation(make_config(*ROUGH))
+    s, d = sim.system, sim.derived
+    seen = 0
+    for _ in range(6):
+        sim.advance(150)
+        bottom = s.lattice(s.pos, sim.step % 2)[:, 0].reshape(3, -1)
+        args = (s.base.position, s.table.base, d.kb, d.l0)
+        seen += int((s.table.base >= 0).sum())
+        assert contacts.junction_energy(bottom, *args) == \
+            contacts.junction_energy_reference(bottom, *args)
+    assert seen > 0
+    # a table with rows empty, full and in between, on contiguous arrays
+    rng = np.random.default_rng(7)
+    base = rng.normal(size=(30, 3))
+    bottom = rng.normal(size=(3, 8))
+    table = rng.integers(-1, 30, size=(8, 4))
+    table[0] = -1
+    assert contacts.junction_energy(bottom, base, table, 2.0, 0.5) == \
+        contacts.junction_energy_reference(bottom, base, table, 2.0, 0.5)
+    assert contacts.junction_energy(bottom, base, np.full((8, 4), -1), 2.0, 0.5) == 0.0
+
+
 def test_restoring_a_saved_state_continues_bit_for_bit():
     sim = Simulation(make_config(*ROUGH))
     sim.advance(150)

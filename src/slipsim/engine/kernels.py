@@ -742,25 +742,41 @@ HALF_BITS = tuple((NN_OFFSETS + NNN_OFFSETS).index(o) for o in NN_HALF + NNN_HAL
 _N_NN_HALF = len(NN_HALF)
 
 
+#: Particles per chunk of ``lattice_energy`` (its spring energies' buffer, 72 kB).
+_ENERGY_CHUNK = 1024
+
+
 @kernel
 def lattice_energy(px, py, pz, springs, pad):
-    """Elastic energy ½ k (|d| − eq)² of every internal spring (each counted once)."""
+    """Elastic energy ½ k (|d| − eq)² of every internal spring (each counted once), summed
+    in index order: particle by particle, its forward springs in ``HALF_BITS`` order.  A
+    chunk of particles' spring energies first goes into a buffer, a spring at a time (a
+    loop that vectorises), then into the sum (an absent spring's selected to zero: adding
+    it changes no bit of a sum that is never −0)."""
     lat = springs
     offsets = (lat.o0, lat.o1, lat.o2, lat.o3, lat.o4, lat.o5, lat.o6, lat.o7, lat.o8, lat.o9,
                lat.o10, lat.o11, lat.o12, lat.o13, lat.o14, lat.o15, lat.o16, lat.o17)
     mask = lat.mask
+    n = mask.shape[0]
+    n_half = len(HALF_BITS)
+    energy = np.empty((n_half, _ENERGY_CHUNK))
     total = 0.0
-    for i in range(mask.shape[0]):
-        a = pad + i
-        m = mask[i]
-        for h in range(len(HALF_BITS)):
+    for lo in range(0, n, _ENERGY_CHUNK):
+        hi = min(lo + _ENERGY_CHUNK, n)
+        for h in range(n_half):
             bit = HALF_BITS[h]
-            if (m >> bit) & 1:
-                b = a + offsets[bit]
+            o = offsets[bit]
+            k, rest = (lat.k1, lat.rest1) if h < _N_NN_HALF else (lat.k2, lat.rest2)
+            for i in range(lo, hi):
+                a = np.uint64(pad + i)
+                b = np.uint64(pad + i + o)
                 dx = px[b] - px[a]
                 dy = py[b] - py[a]
                 dz = pz[b] - pz[a]
                 r = np.sqrt(dx * dx + dy * dy + dz * dz)
-                k, rest = (lat.k1, lat.rest1) if h < _N_NN_HALF else (lat.k2, lat.rest2)
-                total += 0.5 * k * (r - rest) * (r - rest)
+                e = 0.5 * k * (r - rest) * (r - rest)
+                energy[h, i - lo] = e if (mask[np.uint64(i)] >> bit) & 1 else 0.0
+        for i in range(hi - lo):
+            for h in range(n_half):
+                total += energy[h, i]
     return total

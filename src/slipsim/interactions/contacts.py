@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._jit import law
+from .._jit import kernel, law
 from ..model.derived import OVERCOMPRESSED
 
 #: Error codes the contact kernel reports (shared with the engine's messages).
@@ -93,7 +93,36 @@ def pairs(rows, m: int, values=None) -> np.ndarray:
 
 def junction_energy(bottom, base, junctions, kb, l0) -> float:
     """½ kb (|d| − l0)² summed over the junctions: ``bottom`` (3, n) positions, ``junctions``
-    (n, k) rows of base indices (−1 = empty)."""
+    (n, k) rows of base indices (−1 = empty).  The stretches compiled, their sum NumPy's: the
+    same bits as :func:`junction_energy_reference` at a tenth of its cost (it is in every
+    series frame)."""
+    stretches = np.empty(junctions.size)
+    m = _junction_stretches(bottom, base, junctions, l0, stretches)
+    if m == 0:
+        return 0.0
+    return 0.5 * kb * float(stretches[:m].sum())
+
+
+@kernel
+def _junction_stretches(bottom, base, junctions, l0, out):
+    """(|d| − l0)² of each junction into ``out``, in the row-major order of ``junctions``
+    (np.nonzero's); returns how many there are."""
+    m = 0
+    for i in range(junctions.shape[0]):
+        for q in range(junctions.shape[1]):
+            j = junctions[i, q]
+            if j >= 0:
+                dx = base[j, 0] - bottom[0, i]
+                dy = base[j, 1] - bottom[1, i]
+                dz = base[j, 2] - bottom[2, i]
+                e = np.sqrt(dx * dx + dy * dy + dz * dz) - l0
+                out[m] = e * e
+                m += 1
+    return m
+
+
+def junction_energy_reference(bottom, base, junctions, kb, l0) -> float:
+    """NumPy twin of :func:`junction_energy`."""
     mask = junctions >= 0
     if not mask.any():
         return 0.0
